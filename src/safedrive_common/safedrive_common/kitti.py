@@ -128,3 +128,76 @@ def read_object_labels(path):
             box=tuple(v[3:7]), dimensions=tuple(v[7:10]), location=tuple(v[10:13]),
             rotation_y=v[13]))
     return labels
+
+
+@dataclass
+class TrackingLabel:
+    """One line of a KITTI tracking label_02 file: frame, track id and an object label."""
+
+    frame: int
+    track_id: int            # -1 for DontCare
+    label: ObjectLabel
+
+
+def read_tracking_labels(path):
+    """All lines of one sequence's label_02/<seq>.txt, in file order."""
+    path = Path(path)
+    if not path.is_file():
+        raise KittiFormatError(f'{path}: tracking label file not found')
+    labels = []
+    for number, line in enumerate(path.read_text().splitlines(), 1):
+        fields = line.split()
+        if not fields:
+            continue
+        if len(fields) < 17:
+            raise KittiFormatError(
+                f'{path}:{number}: {len(fields)} fields; a tracking label line has 17')
+        try:
+            frame, track_id = int(fields[0]), int(fields[1])
+            v = [float(x) for x in fields[3:17]]
+        except ValueError as error:
+            raise KittiFormatError(f'{path}:{number}: {error}') from None
+        labels.append(TrackingLabel(frame, track_id, ObjectLabel(
+            type=fields[2], truncated=v[0], occluded=int(v[1]), alpha=v[2],
+            box=tuple(v[3:7]), dimensions=tuple(v[7:10]), location=tuple(v[10:13]),
+            rotation_y=v[13])))
+    return labels
+
+
+@dataclass
+class TrackingSequence:
+    """One sequence of a folder in the KITTI tracking layout (label_02/ + calib/)."""
+
+    name: str                 # e.g. '0004'
+    calibration: ObjectCalibration
+    labels: list              # list[TrackingLabel], file order
+
+    def frames(self):
+        """{frame: [TrackingLabel, ...]} over every frame from 0 to the last labelled one."""
+        last = max((label.frame for label in self.labels), default=-1)
+        by_frame = {frame: [] for frame in range(last + 1)}
+        for label in self.labels:
+            by_frame[label.frame].append(label)
+        return by_frame
+
+
+def tracking_sequences(folder, names=None):
+    """The sequences of a KITTI tracking folder (`training/` with label_02/ and calib/).
+
+    `names` selects sequences ('0004', ...); by default every label file that has a
+    calibration. The tracking calib files name the colour camera's projection P2, like the
+    object benchmark's, so they read with read_object_calibration.
+    """
+    folder = Path(folder)
+    label_dir, calib_dir = folder / 'label_02', folder / 'calib'
+    if not label_dir.is_dir() or not calib_dir.is_dir():
+        raise KittiFormatError(
+            f'{folder}: not a KITTI tracking folder (expected label_02/ and calib/ in it)')
+    available = sorted(p.stem for p in label_dir.glob('*.txt'))
+    chosen = available if names is None else [str(n) for n in names]
+    missing = [n for n in chosen if n not in available]
+    if missing:
+        raise KittiFormatError(f'{label_dir}: no label file for sequence(s) {missing}')
+    return [TrackingSequence(name, read_object_calibration(calib_dir / f'{name}.txt'),
+                             read_tracking_labels(label_dir / f'{name}.txt'))
+            for name in chosen]

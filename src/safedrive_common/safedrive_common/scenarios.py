@@ -27,6 +27,7 @@ STATUS_ABOVE_HORIZON = 1
 STATUS_CUT_OFF_BOTTOM = 2
 STATUS_BEYOND_MAX_RANGE = 3
 STATUS_INVALID_BOX = 4
+STATUS_TRUNCATED_SIDE = 5
 
 # Half widths used to decide whether the ego car touches an actor [m]. Ego: a KITTI-sized
 # passenger car, 1.8 m wide. Actors: typical widths of the class.
@@ -77,6 +78,10 @@ class Measurement:
     longitudinal_m: float
     lateral_m: float
     status: int = STATUS_OK
+    # 1-sigma uncertainties [m] as ranging reports them; NaN: unknown (consumer's floor).
+    longitudinal_std_m: float = math.nan
+    lateral_std_m: float = math.nan
+    width_m: float = math.nan  # [m] NaN: unknown (class prior)
     truth_id: int = 0        # simulator only: track_id of the actor measured (0 = unknown)
     source: object = None    # anything the producer wants back (e.g. the RangedObject msg)
 

@@ -128,6 +128,7 @@ def test_status_values_match_the_message():
     assert scenarios.STATUS_CUT_OFF_BOTTOM == RangedObject.STATUS_CUT_OFF_BOTTOM
     assert scenarios.STATUS_BEYOND_MAX_RANGE == RangedObject.STATUS_BEYOND_MAX_RANGE
     assert scenarios.STATUS_INVALID_BOX == RangedObject.STATUS_INVALID_BOX
+    assert scenarios.STATUS_TRUNCATED_SIDE == RangedObject.STATUS_TRUNCATED_SIDE
 
 
 @pytest.mark.parametrize('name', sorted(TRACKER_SCENARIOS))

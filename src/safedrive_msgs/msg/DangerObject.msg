@@ -20,3 +20,10 @@ uint8 haptic_level       # level this object alone would ask for (Danger.LEVEL_*
 float64 longitudinal_m   # [m] as tracked
 float64 lateral_m        # [m] as tracked
 float64 ttc_s            # [s] time to collision; +inf when not closing in
+bool in_path             # the predicted paths of object and ego car overlap within the horizon
+float64 lateral_clearance_m   # [m] smallest predicted gap between the object's and the ego
+                              # car's sides within the horizon; negative: they overlap
+float64 closing_speed_mps     # [m/s] positive when the gap shrinks
+float64 closing_speed_std_mps # [m/s] 1-sigma of closing_speed_mps
+float64 acceleration_longitudinal_mps2  # [m/s^2] object's estimated relative acceleration
+float64 time_to_impact_s      # [s] with the estimated acceleration; +inf when none predicted
