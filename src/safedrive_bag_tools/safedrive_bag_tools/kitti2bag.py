@@ -43,6 +43,7 @@ class ConversionOptions:
     mount: CameraMount = field(default_factory=CameraMount)
     overwrite: bool = False
     progress: bool = True
+    skip_missing_images: bool = False   # convert around missing PNGs (logged, in metadata)
 
 
 @dataclass
@@ -69,6 +70,22 @@ def _camera_stamps(layout):
     return (kitti_raw.nominal_stamps(layout.frames, start),
             f'nominal: frame * {kitti_raw.NOMINAL_PERIOD_S} s from the drive date 00:00 UTC '
             '(the drive has no image_02/timestamps.txt)')
+
+
+def _check_missing_images(layout, options):
+    """A gap in the images is an error, unless the user opted in to skipping them."""
+    missing = list(layout.missing_frames)
+    if not missing:
+        return
+    files = ', '.join(str(layout.image_path(f)) for f in missing[:3])
+    more = f' and {len(missing) - 3} more' if len(missing) > 3 else ''
+    if not options.skip_missing_images:
+        raise KittiFormatError(
+            f'{files}{more}: image not found ({len(missing)} of frames 0-'
+            f'{max(max(layout.frames), missing[-1])} missing; a synced drive has one PNG '
+            'per frame). Pass --skip-missing-images to convert without those frames')
+    LOG.warning('%s%s: image not found; %d frame(s) skipped (--skip-missing-images): the '
+                'bag has a gap there', files, more, len(missing))
 
 
 def _ego_speed_source(layout, options):
@@ -149,6 +166,10 @@ class _DriveConverter:
             'safedrive.camera_to_bumper_m': str(options.mount.to_bumper_m),
             'safedrive.vehicle_frame': f'{VEHICLE_FRAME}: REP 103, origin on the road below '
                                        'the middle of the front bumper',
+            'safedrive.missing_images': (
+                'skipped frames ' + ' '.join(str(f) for f in self.layout.missing_frames)
+                + ' (image_02/data has no PNG for them; the bag has no message there)')
+            if self.layout.missing_frames else 'none',
         }
 
     def convert_frame(self, index, frame):
@@ -211,6 +232,7 @@ def convert_drive(drive_dir, bag_dir, options=None):
     if options.compress not in (None, 'jpeg', 'png'):
         raise ValueError(f'compress must be jpeg or png, not {options.compress!r}')
     layout = kitti_raw.find_drive(drive_dir)
+    _check_missing_images(layout, options)
     started = time.perf_counter()
     with AtomicBagWriter(bag_dir, overwrite=options.overwrite) as bag:
         converter = _DriveConverter(layout, options, bag)
@@ -252,6 +274,9 @@ def build_parser():
                         'frame of the ground truth (default %(default)s m)')
     parser.add_argument('--overwrite', action='store_true',
                         help='replace the output bag (only once the new one is complete)')
+    parser.add_argument('--skip-missing-images', action='store_true',
+                        help='convert a drive with missing image_02 PNGs, leaving those '
+                        'frames out (logged, and listed in the bag metadata); default: error')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
     return parser
 
@@ -266,7 +291,7 @@ def main(argv=None):
         compress=args.compress, jpeg_quality=args.jpeg_quality, lidar=args.lidar,
         ego_speed_from=args.ego_speed_from, ego_speed_mps=args.ego_speed,
         mount=CameraMount(to_bumper_m=args.camera_to_bumper), overwrite=args.overwrite,
-        progress=not args.no_progress)
+        progress=not args.no_progress, skip_missing_images=args.skip_missing_images)
     try:
         report = convert_drive(args.drive_dir, args.output, options)
     except (KittiFormatError, BagExistsError, ValueError) as error:

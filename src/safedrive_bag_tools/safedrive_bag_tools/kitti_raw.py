@@ -35,6 +35,7 @@ class DriveLayout:
     calib_cam_to_cam: Path
     calib_velo_to_cam: Path
     frames: list                     # frame indices, sorted, from image_02/data/*.png
+    missing_frames: list = ()        # frames the drive has (0..last) without their .png
     image_timestamps: Path = None
     oxts_dir: Path = None
     velodyne_dir: Path = None
@@ -77,11 +78,22 @@ def find_drive(drive_dir):
         calib_cam_to_cam=day_dir / 'calib_cam_to_cam.txt',
         calib_velo_to_cam=day_dir / 'calib_velo_to_cam.txt',
         frames=sorted(frames),
+        missing_frames=missing_frames(frames),
         image_timestamps=_existing(drive_dir / 'image_02' / 'timestamps.txt'),
         oxts_dir=oxts_dir if (oxts_dir / 'data').is_dir() else None,
         velodyne_dir=velodyne_dir if (velodyne_dir / 'data').is_dir() else None,
         velodyne_timestamps=_existing(velodyne_dir / 'timestamps.txt'),
         tracklets=_existing(drive_dir / 'tracklet_labels.xml'))
+
+
+def missing_frames(frames):
+    """Frames a drive has but no image of: the gaps in 0..last frame.
+
+    A synced drive numbers its frames from 0 without gaps. Images missing at the end cannot
+    be told from a shorter drive (timestamps.txt may list more frames than were shipped,
+    as in the shared extract of drive 0002), so only gaps up to the last image count.
+    """
+    return sorted(set(range(max(frames) + 1)) - set(frames))
 
 
 def parse_timestamp(text):

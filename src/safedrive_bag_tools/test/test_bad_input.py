@@ -6,6 +6,7 @@ import pytest
 from safedrive_bag_tools.kitti2bag import ConversionOptions, convert_drive
 from safedrive_common.kitti import KittiFormatError
 from safedrive_common.testing import venv_script
+import yaml
 
 PNG = 'image_02/data/0000000004.png'
 OXTS = 'oxts/data/0000000006.txt'
@@ -106,3 +107,29 @@ def test_cli_prints_one_line_and_exits_2(drive_copy, tmp_path):
     assert f'[kitti2bag] error: {drive / PNG}: not a readable PNG' in result.stderr
     assert 'Traceback' not in result.stderr
     assert not (tmp_path / 'bag').exists()
+
+
+@pytest.mark.parametrize('frame', [0, 5])
+def test_a_missing_image_is_an_error_naming_it(drive_copy, tmp_path, frame):
+    """A drive without one PNG at the start or in the middle: no bag with a silent gap."""
+    relative = f'image_02/data/{frame:010d}.png'
+    drive = drive_copy(skip=(relative,))
+    with pytest.raises(KittiFormatError) as error:
+        convert_drive(drive, tmp_path / 'bag', ConversionOptions(progress=False))
+    message = str(error.value)
+    assert f'{drive / relative}: image not found' in message, message
+    assert '--skip-missing-images' in message, message
+    assert not (tmp_path / 'bag').exists()
+
+
+def test_skip_missing_images_is_logged_and_in_the_metadata(drive_copy, tmp_path, caplog):
+    drive = drive_copy(skip=('image_02/data/0000000005.png',))
+    bag = tmp_path / 'bag'
+    with caplog.at_level('WARNING', logger='safedrive.kitti2bag'):
+        report = convert_drive(drive, bag, ConversionOptions(progress=False,
+                                                             skip_missing_images=True))
+    assert '0000000005.png: image not found; 1 frame(s) skipped' in caplog.text
+    assert report.counts['/camera/image_raw'] == report.frames == 9
+    metadata = yaml.safe_load((bag / 'metadata.yaml').read_text())
+    custom = metadata['rosbag2_bagfile_information']['custom_data']
+    assert custom['safedrive.missing_images'].startswith('skipped frames 5 '), custom
