@@ -1,15 +1,22 @@
-"""safedrive-eval-tracker: both methods on every tracker scenario, as a table.
+"""safedrive-eval-tracker: both methods on real KITTI tracks or the synthetic scenarios.
 
-Monte Carlo over noise seeds: each seed draws one set of noisy measurements of a scenario,
-and both methods track exactly the same measurements. Optionally also the real-data check
-on a KITTI raw drive (see kitti_check.py).
+With --kitti-tracking FOLDER (any folder in the KITTI tracking layout: label_02/, calib/)
+the tracker is judged on the real labelled tracks (kitti_tracking.py): per sequence and in
+total, two inputs (true near-face positions, label boxes ranged by the ranging core).
+Without it, the synthetic suite: Monte Carlo over noise seeds, each seed draws one set of
+noisy measurements of a scenario, and both methods track exactly the same measurements
+(unit-level evidence, synthetic data). Optionally also the lead-car check on a KITTI raw
+drive (kitti_check.py).
 """
 import argparse
 from pathlib import Path
 import sys
 
+from safedrive_common.kitti import KittiFormatError
 from safedrive_common.scenarios import NoiseModel, TRACKER_SCENARIOS
+from safedrive_tracker.core import METHODS
 from safedrive_tracker.evaluation import compare
+from safedrive_tracker.kitti_tracking import INPUTS
 
 COLUMNS = ('scenario', 'method', 'truth', 'TP', 'FN', 'FP', 'id_sw', 'frag', 'ids/obj',
            'MOTA', 'vx_rmse', 'vy_rmse')
@@ -51,7 +58,22 @@ def main(argv=None):
     parser.add_argument('--cache', type=Path, default=Path('.cache/tracker'),
                         help='folder for cached per-frame detections of the drive')
     parser.add_argument('--out', type=Path, default=None, help='also write the table here')
+    parser.add_argument('--kitti-tracking', type=Path, default=None,
+                        help='KITTI tracking folder (label_02/, calib/), e.g. '
+                        '../shared/kitti/tracking/training: real tracks instead of the '
+                        'synthetic scenarios')
+    parser.add_argument('--sequences', nargs='+', default=None,
+                        help='sequences of --kitti-tracking (default: all), e.g. 0000 0004')
+    parser.add_argument('--methods', nargs='+', default=['kalman', 'euclidean'],
+                        choices=METHODS)
+    parser.add_argument('--inputs', nargs='+', default=list(INPUTS), choices=INPUTS)
+    parser.add_argument('--tracks-csv', type=Path, default=None,
+                        help='--kitti-tracking: write every published track per frame here')
+    parser.add_argument('--totals-only', action='store_true',
+                        help='--kitti-tracking: print only the rows over all sequences')
     args = parser.parse_args(argv)
+    if args.kitti_tracking is not None:
+        return kitti_tracking_main(args)
 
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     noise = NoiseModel(miss_probability=args.miss_probability)
@@ -64,6 +86,39 @@ def main(argv=None):
     if args.kitti_drive is not None:
         from safedrive_tracker.kitti_check import lead_car_report
         text += '\n\n' + lead_car_report(args.kitti_drive, args.cache)
+    print(text)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text + '\n')
+    return 0
+
+
+def kitti_tracking_main(args):
+    from safedrive_tracker import kitti_tracking
+
+    stream = None
+    try:
+        writer = None
+        if args.tracks_csv is not None:
+            args.tracks_csv.parent.mkdir(parents=True, exist_ok=True)
+            stream = args.tracks_csv.open('w', newline='')
+            writer = kitti_tracking.csv_tracks_writer(stream)
+        summaries = kitti_tracking.evaluate(args.kitti_tracking, args.sequences,
+                                            methods=args.methods, inputs=args.inputs,
+                                            tracks_writer=writer)
+    except KittiFormatError as error:
+        print(f'safedrive-eval-tracker: {error}', file=sys.stderr)
+        return 2
+    finally:
+        if stream is not None:
+            stream.close()
+    if args.totals_only:
+        summaries = [s for s in summaries if s.name == 'all']
+    names = sorted({s.name for s in summaries} - {'all'})
+    text = (f'Tracker on KITTI tracking labels in {args.kitti_tracking} (sequences '
+            f'{" ".join(names) or "all"}), 10 Hz\n'
+            + format_table(kitti_tracking.COLUMNS, kitti_tracking.table_rows(summaries))
+            + '\n' + kitti_tracking.LEGEND)
     print(text)
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
