@@ -3,8 +3,12 @@
 Rules (see the top-level README):
 - DDS never leaves this machine: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless the user
   chose another range explicitly;
-- the shipped Fast DDS profile (large shared-memory segment, UDP on loopback only) is used
-  unless the user points FASTRTPS_DEFAULT_PROFILES_FILE elsewhere;
+- the shipped Fast DDS profile (large shared-memory segment, every socket on 127.0.0.1,
+  discovery by unicast to 127.0.0.1) is used unless the user points
+  FASTRTPS_DEFAULT_PROFILES_FILE elsewhere. With the shipped profile, LOCALHOST is run as
+  SYSTEM_DEFAULT: the profile already does what LOCALHOST means, and rmw_fastrtps's
+  LOCALHOST mode adds a UDP transport of its own whose sockets bind every interface
+  (see fastdds.xml);
 - tools that start several processes (launcher, tests, make) give the run its own
   ROS_DOMAIN_ID unless the user set one, so parallel runs do not cross-talk.
 """
@@ -29,7 +33,19 @@ def configure_process_environment(environ=None):
     environ = os.environ if environ is None else environ
     for key, value in middleware_defaults().items():
         environ.setdefault(key, value)
+    if (environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+            and uses_shipped_profile(environ)):
+        environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT'
     return environ
+
+
+def uses_shipped_profile(environ):
+    """True when FASTRTPS_DEFAULT_PROFILES_FILE names this package's fastdds.xml."""
+    path = environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', '')
+    try:
+        return bool(path) and os.path.samefile(path, FASTDDS_PROFILE)
+    except OSError:
+        return False
 
 
 def run_environment(base=None, domain_id=None):

@@ -182,3 +182,42 @@ class RosPeer:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.shutdown(context=self.context)
+
+
+def process_sockets(pid):
+    """The internet sockets process `pid` holds: [(protocol, local (ip, port), remote)].
+
+    /proc/<pid>/net/* lists every socket of the process's network namespace; the socket
+    inodes in /proc/<pid>/fd say which of them belong to this process.
+    """
+    import socket
+
+    inodes = set()
+    for fd in os.listdir(f'/proc/{pid}/fd'):
+        try:
+            target = os.readlink(f'/proc/{pid}/fd/{fd}')
+        except OSError:
+            continue            # closed meanwhile
+        if target.startswith('socket:['):
+            inodes.add(target[len('socket:['):-1])
+
+    def address(text, family):
+        ip, port = text.split(':')
+        raw = bytes.fromhex(ip)
+        # The kernel prints each 32-bit word in host (little-endian) order.
+        raw = b''.join(raw[i:i + 4][::-1] for i in range(0, len(raw), 4))
+        return socket.inet_ntop(family, raw), int(port, 16)
+
+    found = []
+    for protocol in ('udp', 'tcp', 'udp6', 'tcp6', 'raw', 'raw6'):
+        family = socket.AF_INET6 if protocol.endswith('6') else socket.AF_INET
+        try:
+            with open(f'/proc/{pid}/net/{protocol}') as table:
+                rows = table.read().splitlines()[1:]
+        except OSError:
+            continue
+        for row in rows:
+            fields = row.split()
+            if fields[9] in inodes:
+                found.append((protocol, address(fields[1], family), address(fields[2], family)))
+    return found
