@@ -29,9 +29,9 @@ STATUS_BEYOND_MAX_RANGE = 3
 STATUS_INVALID_BOX = 4
 STATUS_TRUNCATED_SIDE = 5
 
-# Half widths used to decide whether the ego car touches an actor [m]. Ego: a KITTI-sized
-# passenger car, 1.8 m wide. Actors: typical widths of the class.
-EGO_HALF_WIDTH_M = 0.9
+# Half widths used to decide whether the ego car touches an actor [m]. Ego: the KITTI car,
+# a VW Passat B6, 1.82 m wide. Actors: typical widths of the class.
+EGO_HALF_WIDTH_M = 0.91
 HALF_WIDTH_M = {'Car': 0.9, 'Van': 1.0, 'Truck': 1.25, 'Tram': 1.3, 'Misc': 0.5,
                 'Pedestrian': 0.3, 'Cyclist': 0.4}
 
@@ -213,15 +213,81 @@ def _first_impact(actors, ego, duration_s, step_s=0.001):
     return first
 
 
+@dataclass(frozen=True)
+class BandErrors:
+    """Ranging errors as an evaluation measures them, per distance band.
+
+    What `safedrive-eval-ranging` prints per band: longitudinal RMSE, the share of objects
+    more than `threshold_m` off, lateral RMSE. NoiseModel.from_band_errors turns it into a
+    noise model that reproduces both figures of every band (NoiseModel.band_figures).
+    """
+
+    edges_m: tuple                 # band edges [m], e.g. (0, 10, 20, 30, 40, 50)
+    longitudinal_rmse_m: tuple     # one per band
+    share_over_threshold: tuple    # share of objects more than threshold_m off, per band
+    lateral_rmse_m: tuple          # one per band
+    threshold_m: float = 2.0
+    source: str = ''               # the command and data that measured them
+
+
+# Label boxes of KITTI tracking sequences 0000-0010 (shared/kitti/tracking/training, every
+# labelled object within 50 m, cut-off and truncated ones included) ranged by the ranging
+# core before issue 12's fixes: `safedrive-eval-ranging --boxes labels` as quoted in issue
+# 12 ("Today, on those sequences"). Lateral: the all-object RMSE (0.70 m) in every band.
+# H1 (issue 12) reports the figures of the improved ranging: drop them in here.
+MEASURED_LABEL_BOX_ERRORS = BandErrors(
+    edges_m=(0.0, 10.0, 20.0, 30.0, 40.0, 50.0),
+    longitudinal_rmse_m=(1.58, 1.29, 2.26, 3.63, 4.81),
+    share_over_threshold=(0.19, 0.09, 0.32, 0.53, 0.68),
+    lateral_rmse_m=(0.70, 0.70, 0.70, 0.70, 0.70),
+    source='safedrive-eval-ranging --boxes labels, KITTI tracking 0000-0010 (issue 12)')
+
+# KITTI camera: no road is visible nearer than about 4.3 m ahead of the bumper (the image's
+# bottom row; issue 12, drive 0052).
+KITTI_NEAR_LIMIT_M = 4.3
+
+
+def _normal_tail(x):
+    """P(|N(0, 1)| > x)."""
+    return math.erfc(x / math.sqrt(2.0))
+
+
+def fit_heavy_tail(rmse_m, share_over, threshold_m=2.0, tail_scale=3.0, steps=20000):
+    """(core sigma, tail share) of a two-Gaussian mixture with both figures of one band.
+
+    Errors are N(0, s) with probability 1 - p and N(0, tail_scale * s) with probability p;
+    the RMSE fixes s for each p (rmse^2 = s^2 (1 - p + p tail_scale^2)), and the smallest p
+    whose share beyond threshold_m matches is taken. p = 0 (a plain Gaussian of the RMSE)
+    when even that has too few errors beyond the threshold.
+    """
+    def beyond(p):
+        s = rmse_m / math.sqrt(1.0 + (tail_scale ** 2 - 1.0) * p)
+        return s, (1.0 - p) * _normal_tail(threshold_m / s) \
+            + p * _normal_tail(threshold_m / (tail_scale * s))
+
+    for i in range(steps + 1):
+        p = 0.5 * i / steps
+        s, share = beyond(p)
+        if share <= share_over:
+            return s, p
+    return beyond(0.0)[0], 0.0
+
+
 @dataclass
 class NoiseModel:
     """What a monocular ground-plane ranging node measures of the truth.
 
-    Longitudinal noise: sigma = k * d^2. A ground-plane range d = f*h / (v - cy) has
-    dd = d^2 / (f*h) * dv, so a fixed error of the box bottom row gives error growing with
-    the square of the distance; k = 0.001 /m is 1% at 10 m and 5% at 50 m (about 1.2 px
-    of bottom-edge error with the KITTI camera: f = 721 px, h = 1.65 m).
-    Lateral noise grows linearly from 0.1 m at 10 m to 0.2 m at 50 m (clamped outside).
+    Two longitudinal models:
+    - the default law sigma = k * d^2. A ground-plane range d = f*h / (v - cy) has
+      dd = d^2 / (f*h) * dv, so a fixed error of the box bottom row gives error growing
+      with the square of the distance; k = 0.001 /m is 1% at 10 m and 5% at 50 m (about
+      1.2 px of bottom-edge error with the KITTI camera: f = 721 px, h = 1.65 m). Lateral
+      noise grows linearly from 0.1 m at 10 m to 0.2 m at 50 m (clamped outside).
+    - a measured table (`band_edges_m` set; NoiseModel.measured()): per distance band a
+      core sigma and a heavy-tail share (errors tail_scale times larger), fitted to the
+      band's RMSE and share of errors beyond 2 m (fit_heavy_tail). Beyond the last band the
+      sigma grows with d^2 from the last band's middle (the ground-plane law).
+    Errors are drawn independently per frame.
     """
 
     longitudinal_std_per_m2: float = 0.001
@@ -232,17 +298,86 @@ class NoiseModel:
     miss_probability: float = 0.05      # a visible object is not detected in a frame
     max_range_m: float = 80.0           # farther objects are not detected
     half_fov_deg: float = 40.7          # KITTI cam 2: atan(621 px / 721 px)
-    # Closer than this the box is cut by the image bottom: the range node reports this
-    # distance (an upper bound) with STATUS_CUT_OFF_BOTTOM. 0 disables. KITTI: the road is
-    # visible from about 5.9 m in front of the camera (1.65 m / tan(15.6 deg)).
+    # Closer than this the road contact is below the image: the range node reports a
+    # distance from size cues (noise as the band's) with STATUS_CUT_OFF_BOTTOM. 0 disables.
     cut_off_m: float = 0.0
+    # Measured table (empty: the k * d^2 law above).
+    band_edges_m: tuple = ()
+    band_sigma_m: tuple = ()            # core longitudinal sigma per band
+    band_tail_share: tuple = ()         # share of heavy-tail errors per band
+    band_lateral_sigma_m: tuple = ()
+    tail_scale: float = 3.0
+    source: str = ''                    # where the table comes from
+    # Measurements carry the model's sigma (longitudinal_std_m, lateral_std_m), as a
+    # ranging node with honest uncertainty reports it (measured(): on; default off: NaN).
+    report_std: bool = False
+
+    @classmethod
+    def from_band_errors(cls, errors, tail_scale=3.0, **kwargs):
+        fits = [fit_heavy_tail(r, f, errors.threshold_m, tail_scale) for r, f in
+                zip(errors.longitudinal_rmse_m, errors.share_over_threshold)]
+        return cls(band_edges_m=tuple(errors.edges_m),
+                   band_sigma_m=tuple(s for s, _ in fits),
+                   band_tail_share=tuple(p for _, p in fits),
+                   band_lateral_sigma_m=tuple(errors.lateral_rmse_m), tail_scale=tail_scale,
+                   source=errors.source, **kwargs)
+
+    @classmethod
+    def measured(cls, **kwargs):
+        """The measured label-box errors, with the KITTI camera's near limit."""
+        kwargs.setdefault('cut_off_m', KITTI_NEAR_LIMIT_M)
+        kwargs.setdefault('report_std', True)
+        return cls.from_band_errors(MEASURED_LABEL_BOX_ERRORS, **kwargs)
+
+    @property
+    def banded(self):
+        return len(self.band_edges_m) > 1
+
+    def _band(self, distance_m):
+        edges = self.band_edges_m
+        return min(max(int(np.searchsorted(edges, distance_m, side='right')) - 1, 0),
+                   len(edges) - 2)
+
+    def _far_factor(self, distance_m):
+        """d^2 growth beyond the last band, from its middle; 1 inside the table."""
+        last = 0.5 * (self.band_edges_m[-2] + self.band_edges_m[-1])
+        return max(distance_m / last, 1.0) ** 2 if distance_m > self.band_edges_m[-1] else 1.0
+
+    def longitudinal_core_std_m(self, distance_m):
+        """Sigma of the Gaussian core (the whole noise for the k * d^2 law) [m]."""
+        if not self.banded:
+            return self.longitudinal_std_per_m2 * np.square(distance_m)
+        return self.band_sigma_m[self._band(distance_m)] * self._far_factor(distance_m)
+
+    def tail_share(self, distance_m):
+        return self.band_tail_share[self._band(distance_m)] if self.banded else 0.0
 
     def longitudinal_std_m(self, distance_m):
-        return self.longitudinal_std_per_m2 * np.square(distance_m)
+        """RMS longitudinal error at this distance (core and tail together) [m]."""
+        if not self.banded:
+            return self.longitudinal_std_per_m2 * np.square(distance_m)
+        p = self.tail_share(distance_m)
+        return self.longitudinal_core_std_m(distance_m) * math.sqrt(
+            1.0 - p + p * self.tail_scale ** 2)
 
     def lateral_std_m(self, distance_m):
+        if self.banded:
+            return self.band_lateral_sigma_m[self._band(distance_m)]
         return np.interp(distance_m, [self.near_m, self.far_m],
                          [self.lateral_std_near_m, self.lateral_std_far_m])
+
+    def band_figures(self, distance_m, threshold_m=2.0):
+        """(RMSE, share beyond threshold_m) the model gives at this distance."""
+        core, p = float(self.longitudinal_core_std_m(distance_m)), self.tail_share(distance_m)
+        share = (1.0 - p) * _normal_tail(threshold_m / core) \
+            + p * _normal_tail(threshold_m / (self.tail_scale * core))
+        return float(self.longitudinal_std_m(distance_m)), share
+
+    def draw_longitudinal_error_m(self, distance_m, rng):
+        sigma = self.longitudinal_core_std_m(distance_m)
+        if self.banded and rng.random() < self.tail_share(distance_m):
+            sigma = sigma * self.tail_scale
+        return float(rng.normal(0.0, sigma))
 
     def in_view(self, truth):
         if truth.longitudinal_m <= 0.0:
@@ -260,14 +395,20 @@ def measure_frame(frame, noise, rng):
         if not truth.visible or not noise.in_view(truth) or rng.random() < noise.miss_probability:
             continue
         distance = math.hypot(truth.longitudinal_m, truth.lateral_m)
-        longitudinal = truth.longitudinal_m + rng.normal(0.0, noise.longitudinal_std_m(distance))
+        longitudinal = truth.longitudinal_m + noise.draw_longitudinal_error_m(distance, rng)
         lateral = truth.lateral_m + rng.normal(0.0, noise.lateral_std_m(distance))
         status = STATUS_OK
         if truth.longitudinal_m < noise.cut_off_m:
-            longitudinal, status = noise.cut_off_m, STATUS_CUT_OFF_BOTTOM
+            status = STATUS_CUT_OFF_BOTTOM      # size cues; the contact row is not seen
+            if not noise.banded:                # the k * d^2 law: its old upper bound
+                longitudinal = noise.cut_off_m
+        std = (float(noise.longitudinal_std_m(distance)), float(noise.lateral_std_m(distance))) \
+            if noise.report_std else (math.nan, math.nan)
         measurements.append(Measurement(
             class_name=truth.class_name, longitudinal_m=float(max(longitudinal, 0.0)),
-            lateral_m=float(lateral), status=status, truth_id=truth.track_id))
+            lateral_m=float(lateral), status=status, longitudinal_std_m=std[0],
+            lateral_std_m=std[1], width_m=2.0 * HALF_WIDTH_M.get(truth.class_name, 0.9),
+            truth_id=truth.track_id))
     return measurements
 
 

@@ -148,3 +148,50 @@ def test_pedestrians_really_cross_each_other():
     assert last[0].lateral_m < last[1].lateral_m
     crossing = min(scenario.frames, key=lambda f: abs(f.objects[0].lateral_m))
     assert crossing.t_s == pytest.approx(scenario.events['crossing_s'], abs=0.06)
+
+
+def test_measured_model_reproduces_both_figures_of_every_band():
+    errors = scenarios.MEASURED_LABEL_BOX_ERRORS
+    noise = NoiseModel.measured()
+    assert 'safedrive-eval-ranging' in noise.source
+    edges = errors.edges_m
+    for i, (rmse, share) in enumerate(zip(errors.longitudinal_rmse_m,
+                                          errors.share_over_threshold)):
+        middle = 0.5 * (edges[i] + edges[i + 1])
+        model_rmse, model_share = noise.band_figures(middle)
+        assert model_rmse == pytest.approx(rmse, rel=1e-6)
+        assert model_share == pytest.approx(share, abs=0.005)
+        assert noise.lateral_std_m(middle) == errors.lateral_rmse_m[i]
+    # 10-20 m has fewer errors beyond 2 m than a Gaussian of its RMSE: a heavy tail.
+    assert noise.tail_share(15.0) > 0.02
+    # Beyond the table the sigma grows with d^2 from the last band's middle (45 m).
+    assert noise.longitudinal_std_m(90.0) == pytest.approx(4.0 * 4.81)
+
+
+def test_measured_draws_match_the_table():
+    noise = NoiseModel.measured(miss_probability=0.0)
+    frame = scenarios.Frame(0.0, 0.0, [scenarios.ObjectTruth(1, 'Car', 25.0, 0.0, 0.0, 0.0)])
+    rng = np.random.default_rng(6)
+    measured = [measure_frame(frame, noise, rng)[0] for _ in range(20000)]
+    errors = np.array([m.longitudinal_m - 25.0 for m in measured])
+    assert np.sqrt(np.mean(errors ** 2)) == pytest.approx(2.26, rel=0.04)
+    assert np.mean(np.abs(errors) > 2.0) == pytest.approx(0.32, abs=0.015)
+    assert measured[0].longitudinal_std_m == pytest.approx(2.26)     # honest sigma
+    assert measured[0].lateral_std_m == pytest.approx(0.70)
+    assert measured[0].width_m == pytest.approx(1.8)
+
+
+def test_heavy_tail_fit_falls_back_to_a_gaussian():
+    # A Gaussian of the RMSE already has too few errors beyond the threshold: no tail.
+    sigma, share = scenarios.fit_heavy_tail(1.0, 0.2)
+    assert (sigma, share) == (1.0, 0.0)
+
+
+def test_measured_near_limit_gives_cut_off_status_with_a_size_cue_distance():
+    noise = NoiseModel.measured(miss_probability=0.0)
+    assert noise.cut_off_m == scenarios.KITTI_NEAR_LIMIT_M
+    frame = scenarios.Frame(0.0, 0.0, [scenarios.ObjectTruth(1, 'Car', 3.0, 0.0, 0.0, 0.0)])
+    rng = np.random.default_rng(7)
+    values = [measure_frame(frame, noise, rng)[0] for _ in range(200)]
+    assert all(m.status == scenarios.STATUS_CUT_OFF_BOTTOM for m in values)
+    assert np.std([m.longitudinal_m for m in values]) > 0.5     # a noisy estimate, no bound

@@ -1,9 +1,11 @@
-"""safedrive-danger-scenarios: the scenario suite as a table, both profiles.
+"""safedrive-danger-scenarios: the scenario suite, one table per profile.
 
-Every scenario runs with `--seeds` noise draws (ranging noise 0.001 d^2 longitudinal,
-0.1-0.2 m lateral, 5 % missed detections); both profiles see the same tracks. Per scenario
-and profile the table gives the worst case over the seeds (median in brackets where it
-helps) and whether the default profile's targets (targets.py) hold.
+Every scenario runs with `--seeds` noise draws of the measured ranging noise model
+(safedrive_common.scenarios.NoiseModel.measured(): per-band sigma and heavy tail of the
+label-box errors, 0.70 m lateral, 5 % missed detections, 4.3 m near limit) or, with
+`--noise quadratic`, the old 0.001 d^2 law; both profiles see the same tracks. Per
+scenario and profile the table gives the worst case over the seeds (median in brackets
+where it helps) and whether the default profile's targets (targets.py) hold.
 """
 import argparse
 from collections import defaultdict
@@ -13,12 +15,14 @@ import statistics
 import sys
 import time
 
+from safedrive_common.scenarios import NoiseModel
 from safedrive_danger.ncap import all_scenarios
-from safedrive_danger.suite import run_suite
+from safedrive_danger.suite import default_noise, run_suite
 from safedrive_danger.targets import braking_snr, targets
 
-COLUMNS = ('scenario', 'profile', 'TTC@L1 s min (med)', 'TTC@L3 s', 'TTC@EBA s', 'EBA runs',
-           'warnings', 'max lvl', 'timing s', 'v_impact m/s -> with EBA', 'targets')
+COLUMNS = ('scenario', 'TTC@L1 s min (med)', 'L1 before impact s', 'TTC@L3 s', 'TTC@EBA s',
+           'EBA runs', 'L>=2 runs', 'warnings', 'max lvl', 'timing s',
+           'v_impact m/s -> with EBA', 'targets')
 
 
 def _fmt(value, digits=2):
@@ -41,21 +45,23 @@ def _median(values):
     return statistics.median(values) if values else math.nan
 
 
-def _timing(spec, runs):
+def _timing(spec, runs, noise):
     if 'crossing_point_s' in spec.events:
         return f'lead {_fmt(_worst([r.lead_before_crossing_s for r in runs]))}'
     if 'brake_start_s' in spec.events:
         delay = _worst([r.delay_after_brake_s for r in runs], low=False)
         rise = _worst([r.level2_after_brake_s for r in runs], low=False)
-        return f'delay {_fmt(delay)}, L2 +{_fmt(rise)}, SNR {braking_snr(spec):.1f}'
+        return f'delay {_fmt(delay)}, L2 +{_fmt(rise)}, SNR {braking_snr(spec, noise):.1f}'
     return ''
 
 
-def scenario_rows(spec, runs_by_profile):
-    rows, verdicts = [], {}
+def scenario_rows(spec, runs_by_profile, noise):
+    """{profile: row}, {profile: [(target name, met)]} of one scenario."""
+    rows, verdicts = {}, {}
     for profile, runs in runs_by_profile.items():
         first = [r.ttc_first_warning_s for r in runs]
-        warned = sum(1 for r in runs if not math.isnan(r.eba_s))
+        eba = sum(1 for r in runs if not math.isnan(r.eba_s))
+        level2 = sum(1 for r in runs if r.max_level >= 2)
         checks = [(name, check(runs)) for name, check in targets(spec)]
         verdicts[profile] = checks
         verdict = ', '.join(f'{"PASS" if ok else "FAIL"} {name}' for name, ok in checks)
@@ -63,11 +69,14 @@ def scenario_rows(spec, runs_by_profile):
         if runs[0].collision:
             impact = (f'{_fmt(runs[0].impact_speed_mps, 1)} -> '
                       f'{_fmt(_worst([r.impact_speed_with_eba_mps for r in runs], False), 1)}')
-        rows.append((spec.name, profile, f'{_fmt(_worst(first))} ({_fmt(_median(first))})',
-                     _fmt(_worst([r.ttc_level3_s for r in runs])),
-                     _fmt(_worst([r.ttc_eba_s for r in runs])), f'{warned}/{len(runs)}',
-                     str(max(r.warnings for r in runs)), str(max(r.max_level for r in runs)),
-                     _timing(spec, runs), impact, verdict or '(none)'))
+        rows[profile] = (
+            spec.name, f'{_fmt(_worst(first))} ({_fmt(_median(first))})',
+            _fmt(_worst([r.warning_before_impact_s for r in runs])),
+            _fmt(_worst([r.ttc_level3_s for r in runs])),
+            _fmt(_worst([r.ttc_eba_s for r in runs])), f'{eba}/{len(runs)}',
+            f'{level2}/{len(runs)}', str(max(r.warnings for r in runs)),
+            str(max(r.max_level for r in runs)), _timing(spec, runs, noise), impact,
+            verdict or '(none)')
     return rows, verdicts
 
 
@@ -80,36 +89,49 @@ def format_table(columns, rows):
     return '\n'.join(lines)
 
 
-def build_report(seeds, profiles=('default', 'paper')):
+def build_report(seeds, profiles=('default', 'paper'), noise=None):
+    """{profile: table text}, {profile: [missed target]}."""
+    noise = noise or default_noise()
     specs = all_scenarios()
-    results = run_suite(specs, seeds, profiles)
+    results = run_suite(specs, seeds, profiles, noise=noise)
     grouped = defaultdict(lambda: defaultdict(list))
     for result in results:
         grouped[result.scenario][result.profile].append(result)
-    rows, failures = [], defaultdict(list)
+    rows, failures = defaultdict(list), defaultdict(list)
     for spec in specs:
-        spec_rows, verdicts = scenario_rows(spec, grouped[spec.name])
-        rows += spec_rows
+        spec_rows, verdicts = scenario_rows(spec, grouped[spec.name], noise)
+        for profile, row in spec_rows.items():
+            rows[profile].append(row)
         for profile, checks in verdicts.items():
             failures[profile] += [f'{spec.name}: {name}' for name, ok in checks if not ok]
-    return format_table(COLUMNS, rows), failures
+    return {p: format_table(COLUMNS, rows[p]) for p in profiles}, failures
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--seeds', type=int, default=20, help='noise draws per scenario')
     parser.add_argument('--first-seed', type=int, default=0)
-    parser.add_argument('--out', type=Path, help='also write the table to this file (.md)')
+    parser.add_argument('--noise', choices=('measured', 'quadratic'), default='measured',
+                        help='ranging noise: the measured label-box errors (default) or the '
+                        'old 0.001 d^2 law')
+    parser.add_argument('--out', type=Path, help='also write the tables to this file (.md)')
     args = parser.parse_args(argv)
     started = time.monotonic()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    table, failures = build_report(seeds)
+    noise = default_noise() if args.noise == 'measured' else NoiseModel()
+    tables, failures = build_report(seeds, noise=noise)
+    source = noise.source or 'sigma = 0.001 d^2, lateral 0.1-0.2 m'
     lines = [f'Danger scenario suite: {args.seeds} noise seeds per scenario, 10 Hz, '
              'truth -> ranging noise -> kalman tracker -> danger.',
-             'TTC = range / closing speed of the target (truth) at that instant; worst case '
+             f'Noise: {args.noise} ({source}).',
+             'TTC = range / closing speed of the target (truth) at that instant; "before '
+             'impact" = impact time - first warning (truth, every acceleration); worst case '
              'over the seeds. timing: crossings: s from first warning to the crossing point; '
-             'CCRb: s from brake onset to the first warning, to the first level >= 2, and the '
-             'braking SNR of ranging within 0.6 s (targets.braking_snr).', '', table, '']
+             'braking targets: s from brake onset to the first warning, to the first level '
+             '>= 2, and the braking SNR of ranging within 0.6 s (targets.braking_snr).']
+    for profile, table in tables.items():
+        lines += ['', f'Profile {profile}:', '', table]
+    lines.append('')
     for profile, failed in failures.items():
         lines.append(f'{profile}: {len(failed)} target(s) missed'
                      + ''.join(f'\n  - {f}' for f in failed))

@@ -6,11 +6,14 @@ once, and its tracks through both danger profiles. What is measured per run:
   first haptic warning (level >= 1), at the first level 3 and at the first EBA request;
 - for crossings the time from the first warning to the ego reaching the crossing point;
   for CCRb the time from the target's brake onset to the first warning;
+- for collisions the time from the first warning to the impact (the time to impact of the
+  truth, with every acceleration: what NHTSA's decelerating-lead test and the braking
+  leads are judged on);
 - the number of warnings (rises from no warning to level >= 1) and the highest level;
 - the impact speed without braking and with the ego braking at mu*g from the EBA request
   plus the brake latency (truth re-simulated; the warning timing is judged without it).
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 import math
 
 import numpy as np
@@ -38,6 +41,7 @@ class RunResult:
     eba_s: float = math.nan
     warnings: int = 0
     max_level: int = 0
+    warning_before_impact_s: float = math.nan   # impact time - first warning
     lead_before_crossing_s: float = math.nan    # crossing point time - first warning
     delay_after_brake_s: float = math.nan       # first warning - target brake onset
     level2_after_brake_s: float = math.nan      # first level >= 2 at or after the onset
@@ -53,11 +57,36 @@ def target_ttc_s(frame):
     return math.nan
 
 
+def default_noise():
+    """The measured ranging noise (safedrive_common.scenarios.MEASURED_LABEL_BOX_ERRORS)."""
+    return NoiseModel.measured()
+
+
+# The tracker's own measurement-noise law, set to bound the measured table's RMSE per band
+# (sigma = max(hypot(k d^2, f d), min): 1.58, 1.58, 2.2, 3.4, 5.0 m at 5-45 m; lateral
+# 0.70 m), as a deployment configures it for its ranging. Once the tracker takes each
+# measurement's own sigma (issue 12 item 5, issue 16) these only matter where the
+# measurement has none. Fields the tracker does not have are skipped.
+MATCHED_TRACKER_NOISE = {'longitudinal_std_per_m2': 0.0018,
+                         'longitudinal_std_fraction': 0.075,
+                         'longitudinal_std_min_m': 1.58,
+                         'lateral_std_near_m': 0.70, 'lateral_std_far_m': 0.70}
+
+
+def tracker_config_for(noise):
+    """The default TrackerConfig, its noise law matched to a measured noise model."""
+    if not noise.banded:
+        return TrackerConfig()
+    names = {f.name for f in fields(TrackerConfig)}
+    return TrackerConfig(**{k: v for k, v in MATCHED_TRACKER_NOISE.items() if k in names})
+
+
 def track_scenario(scenario, seed, noise=None, tracker_config=None):
     """Tracks per frame for one noise draw (the default tracker)."""
     rng = np.random.default_rng(seed)
-    measurements = measure(scenario, noise or NoiseModel(), rng)
-    tracker = make_tracker(tracker_config or TrackerConfig())
+    noise = noise or default_noise()
+    measurements = measure(scenario, noise, rng)
+    tracker = make_tracker(tracker_config or tracker_config_for(noise))
     return [tracker.update(frame.t_s, frame_measurements, frame.ego_speed_mps)
             for frame, frame_measurements in zip(scenario.frames, measurements)]
 
@@ -97,6 +126,8 @@ def evaluate_run(spec, scenario, tracks_per_frame, config, seed, eba_deceleratio
     if first is not None:
         result.first_warning_s = times[first]
         result.ttc_first_warning_s = target_ttc_s(scenario.frames[first])
+        if scenario.collision:
+            result.warning_before_impact_s = result.impact_s - times[first]
         if 'crossing_point_s' in spec.events:
             result.lead_before_crossing_s = spec.events['crossing_point_s'] - times[first]
         if 'brake_start_s' in spec.events:
@@ -123,14 +154,15 @@ def evaluate_run(spec, scenario, tracks_per_frame, config, seed, eba_deceleratio
     return result
 
 
-def run_suite(specs, seeds, profiles=('default', 'paper'), configs=None):
+def run_suite(specs, seeds, profiles=('default', 'paper'), configs=None, noise=None):
     """RunResults of every spec x seed x profile; tracks are shared by the profiles."""
     configs = configs or {p: DangerConfig(profile=p).validate() for p in profiles}
+    noise = noise or default_noise()
     results = []
     for spec in specs:
         scenario = spec.simulate()
         for seed in seeds:
-            tracks = track_scenario(scenario, seed)
+            tracks = track_scenario(scenario, seed, noise)
             for profile in profiles:
                 config = configs[profile]
                 brake = config.friction_coefficient * config.gravity_mps2

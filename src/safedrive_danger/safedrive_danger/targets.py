@@ -1,16 +1,22 @@
-"""The default profile's targets (issue 6), checked on a scenario's runs.
+"""The default profile's targets (issues 6 and 14), checked on a scenario's runs.
 
-TTC = range / closing speed of the target at that instant (truth). All runs (noise seeds)
-of a scenario must meet its targets; a run without the warning fails it.
+TTC = range / closing speed of the target at that instant (truth); time to impact = the
+truth's impact time minus the warning time (every acceleration included). All runs (noise
+seeds) of a scenario must meet its targets; a run without the warning fails it.
 """
 import math
 
-from safedrive_common.scenarios import NoiseModel
-from safedrive_danger.ncap import KMH
+from safedrive_danger.ncap import KMH, NON_COLLISION_GROUPS
 
 NHTSA_FCW_TTC_S = 2.1          # CCRs / CCRm at ego >= 30 km/h: first warning at TTC >= this
 CCRB_MAX_DELAY_S = 0.6         # first warning no later than this after the target brakes
 CROSSING_MIN_LEAD_S = 1.5      # first warning this long before the ego reaches the crossing
+BRAKING_LEAD_MIN_WARNING_S = 2.1   # braking lead: first warning this long before impact
+COLLISION_GROUPS = ('CCRs', 'CCRm', 'CCRb', 'NHTSA', 'braking lead', 'pedestrian', 'cyclist')
+
+
+def _all(runs, predicate):
+    return all(predicate(r) for r in runs)
 
 
 def targets(spec):
@@ -18,38 +24,60 @@ def targets(spec):
     checks = []
     if spec.group in ('CCRs', 'CCRm') and spec.ego_speed_mps >= 30.0 * KMH - 1e-9:
         checks.append((f'first warning at TTC >= {NHTSA_FCW_TTC_S} s',
-                       lambda runs: all(r.ttc_first_warning_s >= NHTSA_FCW_TTC_S
-                                        for r in runs)))
+                       lambda runs: _all(runs, lambda r: r.ttc_first_warning_s
+                                         >= NHTSA_FCW_TTC_S)))
     if spec.group == 'CCRb':
         checks.append((f'first warning <= {CCRB_MAX_DELAY_S} s after braking',
-                       lambda runs: all(r.delay_after_brake_s <= CCRB_MAX_DELAY_S
-                                        for r in runs)))
+                       lambda runs: _all(runs, lambda r: r.delay_after_brake_s
+                                         <= CCRB_MAX_DELAY_S)))
+    if 'nhtsa_ttc_s' in spec.events:
+        ttc = spec.events['nhtsa_ttc_s']
+        checks.append((f'first warning at TTC >= {ttc} s',
+                       lambda runs: _all(runs, lambda r: r.ttc_first_warning_s >= ttc)))
+    if 'nhtsa_impact_s' in spec.events:
+        lead = spec.events['nhtsa_impact_s']
+        checks.append((f'first warning >= {lead} s before impact',
+                       lambda runs: _all(runs, lambda r: r.warning_before_impact_s >= lead)))
+    if spec.group == 'braking lead':
+        checks.append((f'first warning >= {BRAKING_LEAD_MIN_WARNING_S} s before impact',
+                       lambda runs: _all(runs, lambda r: r.warning_before_impact_s
+                                         >= BRAKING_LEAD_MIN_WARNING_S)))
     if spec.group in ('pedestrian', 'cyclist'):
         checks.append((f'first warning >= {CROSSING_MIN_LEAD_S} s before crossing point',
-                       lambda runs: all(r.lead_before_crossing_s >= CROSSING_MIN_LEAD_S
-                                        for r in runs)))
-    if spec.group in ('CCRs', 'CCRm', 'CCRb', 'pedestrian', 'cyclist'):
+                       lambda runs: _all(runs, lambda r: r.lead_before_crossing_s
+                                         >= CROSSING_MIN_LEAD_S)))
+    if spec.group in COLLISION_GROUPS:
         checks.append(('EBA before impact',
-                       lambda runs: all(r.eba_s < r.impact_s for r in runs)))
-    if spec.group == 'lead car':
-        checks.append(('no warning above level 1, no EBA',
-                       lambda runs: all(r.max_level <= 1 for r in runs)))
+                       lambda runs: _all(runs, lambda r: r.eba_s < r.impact_s)))
+    if spec.group in NON_COLLISION_GROUPS:
+        checks.append(('no EBA, nothing above level 1',
+                       lambda runs: _all(runs, lambda r: r.max_level <= 1)))
     return checks
 
 
-def braking_snr(spec, noise=None, window_s=CCRB_MAX_DELAY_S, rate_hz=10.0):
-    """How well ranging alone can see a CCRb target's braking within `window_s`.
+def latest_warning_after_onset_s(spec, lead_s=BRAKING_LEAD_MIN_WARNING_S):
+    """Braking lead: how long after the onset a warning can come and still meet the target.
+
+    Impact time (truth, non-reacting ego) minus the target lead minus the onset.
+    """
+    impact_s = spec.simulate().events.get('impact_s', math.nan)
+    return impact_s - lead_s - spec.events['brake_start_s']
+
+
+def braking_snr(spec, noise, window_s=CCRB_MAX_DELAY_S, rate_hz=10.0):
+    """How well ranging alone can see a braking target within `window_s` of the onset.
 
     The braking moves the target 0.5 a t^2 away from its constant-speed path; the best
     test (a matched filter that even knows the onset time) over the frames in the window
     has a signal-to-noise ratio of 0.5 a sqrt(sum t_k^4) / sigma(d), with sigma(d) the
-    range noise at the headway d. Below about 3 no detector separates braking from noise
-    without also firing on a steady lead car.
+    RMS range noise at the headway d. Below about 3 no detector separates braking from
+    noise without also firing on a steady lead car.
     """
-    noise = noise or NoiseModel()
     target = spec.actors[0]
     deceleration = -min(a for _, a in target.x.accelerations)
     headway = target.x.position_m
     times = [k / rate_hz for k in range(1, int(round(window_s * rate_hz)) + 1)]
+    if not times:
+        return 0.0
     signal = 0.5 * deceleration * math.sqrt(sum(t ** 4 for t in times))
     return signal / float(noise.longitudinal_std_m(headway))
