@@ -6,7 +6,9 @@
   - DDS never sends a packet off this machine, and no socket is bound to another address:
     one UDPv4 transport restricted to 127.0.0.1 (no builtin transports), discovery by
     unicast to the 127.0.0.1 peers only (no multicast locator), user and discovery
-    traffic received on 127.0.0.1 only.
+    traffic received on 127.0.0.1 only. The user-traffic locators are left to Fast DDS
+    (shared memory first, UDP on the allowed 127.0.0.1): listing a UDP locator there
+    would take the images off shared memory.
   - safedrive_common.env runs this profile with ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
     (the profile does what LOCALHOST means). With LOCALHOST, rmw_fastrtps 8.4 adds a second
     UDPv4 transport without any interface restriction, whose send sockets bind 0.0.0.0 and
@@ -40,9 +42,6 @@
         <transport_id>safedrive_udp_loopback</transport_id>
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
-      <defaultUnicastLocatorList>
-        <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
-      </defaultUnicastLocatorList>
       <builtin>
         <!-- A unicast list and no multicast list: no multicast socket is opened. -->
         <metatrafficUnicastLocatorList>
