@@ -1,0 +1,27 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>safedrive_egomotion</name>
+  <version>0.1.0</version>
+  <description>Visual ego-motion: forward speed, yaw rate and camera pitch from the road plane seen by one camera.</description>
+  <maintainer email="safedrive@example.org">safedrive developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>safedrive_msgs</exec_depend>
+  <exec_depend>safedrive_common</exec_depend>
+  <exec_depend>safedrive_bag_tools</exec_depend>
+  <exec_depend>safedrive_detect</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

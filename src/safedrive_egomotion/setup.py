@@ -1,0 +1,28 @@
+from glob import glob
+
+from setuptools import setup
+
+PACKAGE = 'safedrive_egomotion'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=[PACKAGE],
+    data_files=[
+        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
+        (f'share/{PACKAGE}', ['package.xml']),
+        (f'share/{PACKAGE}/config', glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='safedrive developers',
+    maintainer_email='safedrive@example.org',
+    description='Forward speed, yaw rate and camera pitch from the road seen by one camera',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'safedrive-egomotion = safedrive_egomotion.node:main',
+            'safedrive-eval-egomotion = safedrive_egomotion.eval_tool:main',
+        ],
+    },
+)
