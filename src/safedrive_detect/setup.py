@@ -25,6 +25,8 @@ setup(
             'safedrive-detect = safedrive_detect.node:main',
             'safedrive-darknet2onnx = safedrive_detect.converter:main',
             'safedrive-detect-bench = safedrive_detect.benchmark:main',
+            'safedrive-quantize = safedrive_detect.quantize:main',
+            'safedrive-detect-accuracy = safedrive_detect.accuracy:main',
         ],
     },
 )

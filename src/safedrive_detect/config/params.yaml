@@ -10,4 +10,7 @@ detect:
     cross_class_nms_threshold: 0.7
     threads: 2
     use_cuda: true
+    precision: fp32                # bundled model: int8 (quantized into .cache/models) or fp32
+    band_height_px: 0              # horizon band pass at native resolution [rows]; 0 = off
+    band_centre_fraction: 0.48     # its centre row / image height (KITTI: cy 173-181 of 375)
     publish_debug_image: false

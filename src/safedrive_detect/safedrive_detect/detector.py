@@ -3,6 +3,12 @@
 Pipeline per frame: letterbox into the network input (aspect kept, grey padding) ->
 onnxruntime -> decode the YOLO heads -> keep boxes whose best needed class scores above
 the threshold -> class-aware NMS -> merge riders with their bikes into Cyclist boxes.
+
+Optional second pass (band_height_px > 0): the band of image rows around the horizon, at
+the image's own resolution (no scaling), through the same session; far objects are a few
+pixels tall there and vanish when the whole frame is scaled down. Its boxes join the
+whole-frame ones before NMS. A band box that touches the band's top or bottom edge is an
+object cut by the band (a near one): it is left to the whole-frame pass.
 """
 from dataclasses import dataclass
 import json
@@ -17,6 +23,8 @@ from safedrive_detect.converter import HEADS_METADATA_KEY, INPUT_NAME
 from safedrive_detect.yolo import class_aware_nms, decode_head, letterbox_geometry, nms
 
 PAD_VALUE = 127  # letterbox padding, mid grey as in Darknet's letterbox
+PRECISIONS = ('fp32', 'int8')
+BAND_EDGE_PX = 2.0  # a band box this close to the band's top/bottom edge is cut by it
 
 
 @dataclass
@@ -33,6 +41,13 @@ class DetectorConfig:
     cross_class_nms_threshold: float = 0.7
     threads: int = 2                # onnxruntime intra-op threads
     use_cuda: bool = True           # use the CUDA provider when onnxruntime offers it
+    # Bundled model only (model_path ''): 'int8' = statically quantized (built into the
+    # cache, calibrated at this input size), 'fp32' = as converted.
+    precision: str = 'fp32'
+    # Second pass over the horizon band at native resolution: its height in image rows
+    # (multiple of 32; 0 = off) and its centre row as a fraction of the image height.
+    band_height_px: int = 0
+    band_centre_fraction: float = 0.48
 
 
 @dataclass
@@ -59,6 +74,15 @@ def validate_config(config):
             raise ValueError(f'{name}={value!r}: expected a value in [0, 1]')
     if not isinstance(config.threads, int) or config.threads < 1:
         raise ValueError(f'threads={config.threads!r}: expected an integer >= 1')
+    if config.precision not in PRECISIONS:
+        raise ValueError(f'precision={config.precision!r}: expected one of {PRECISIONS}')
+    band = config.band_height_px
+    if not isinstance(band, int) or band < 0 or band % 32:
+        raise ValueError(f'band_height_px={band!r}: expected 0 (off) or a positive '
+                         'multiple of 32')
+    if not 0.0 <= config.band_centre_fraction <= 1.0:
+        raise ValueError(f'band_centre_fraction={config.band_centre_fraction!r}: expected a '
+                         'value in [0, 1]')
 
 
 def read_names(path):
@@ -78,11 +102,13 @@ class Detector:
         self.config = config = config or DetectorConfig()
         validate_config(config)
         model_path, names_path = config.model_path, config.names_path
-        if not model_path or not names_path:
+        if not model_path:
             from safedrive_detect.models import default_model_paths
-            default_model, default_names = default_model_paths()
-            model_path = model_path or default_model
-            names_path = names_path or default_names
+            model_path = default_model_paths(
+                config.precision, (config.input_width, config.input_height))[0]
+        if not names_path:
+            from safedrive_detect.models import bundled_darknet_files
+            names_path = bundled_darknet_files()[2]
         if not Path(model_path).is_file():
             raise FileNotFoundError(f'model_path {model_path}: ONNX file not found')
         self.model_path, self.names_path = str(model_path), str(names_path)
@@ -112,6 +138,7 @@ class Detector:
         self._canvas = np.full((config.input_height, config.input_width, 3), PAD_VALUE,
                                np.uint8)
         self._blob = np.empty((1, 3, config.input_height, config.input_width), np.float32)
+        self._band_blob = None
         self.last_timings_ms = {}
 
     def _read_heads(self, model_path):
@@ -137,8 +164,7 @@ class Detector:
         """Letterbox `rgb` into the input blob; returns the geometry to undo it."""
         import cv2
 
-        if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
-            raise ValueError(f'expected an HxWx3 uint8 RGB image, got {rgb.shape} {rgb.dtype}')
+        _check_rgb(rgb)
         height, width = rgb.shape[:2]
         geometry = letterbox_geometry(width, height, self.config.input_width,
                                       self.config.input_height)
@@ -149,39 +175,77 @@ class Detector:
         np.multiply(self._canvas.transpose(2, 0, 1), np.float32(1 / 255), out=self._blob[0])
         return geometry, (width, height)
 
-    def infer(self):
-        return self.session.run(None, {INPUT_NAME: self._blob})
+    def band_rows(self, height):
+        """(first row, rows) of the horizon band in an image `height` rows tall."""
+        rows = min(self.config.band_height_px, height)
+        centre = self.config.band_centre_fraction * height
+        return int(np.clip(round(centre - rows / 2), 0, height - rows)), rows
 
-    def postprocess(self, raw_outputs, geometry, image_size):
-        config = self.config
+    def preprocess_band(self, rgb):
+        """The band's rows, unscaled, into a blob (width padded to a multiple of 32)."""
+        height, width = rgb.shape[:2]
+        first, rows = self.band_rows(height)
+        shape = (1, 3, self.config.band_height_px, -(-width // 32) * 32)
+        if self._band_blob is None or self._band_blob.shape != shape:
+            self._band_blob = np.full(shape, PAD_VALUE / 255, np.float32)
+        np.multiply(rgb[first:first + rows].transpose(2, 0, 1), np.float32(1 / 255),
+                    out=self._band_blob[0, :, :rows, :width])
+        return first, rows
+
+    def infer(self, blob=None):
+        return self.session.run(None, {INPUT_NAME: self._blob if blob is None else blob})
+
+    def candidates(self, raw_outputs, geometry, image_size, input_size=None):
+        """Boxes (image px), best score and class id of every box above the threshold."""
+        input_width, input_height = input_size or (self.config.input_width,
+                                                   self.config.input_height)
         boxes, scores = [], []
         for raw, head in zip(raw_outputs, self.heads):
             head_boxes, objectness, class_probs = decode_head(
-                raw, head['anchors'], head['scale_x_y'], config.input_width,
-                config.input_height)
+                raw, head['anchors'], head['scale_x_y'], input_width, input_height)
             boxes.append(head_boxes)
             scores.append(objectness[:, None] * class_probs[:, self._needed_ids])
         boxes, scores = np.concatenate(boxes), np.concatenate(scores)
         best = scores.argmax(axis=1)
         best_score = scores[np.arange(len(scores)), best]
-        keep = best_score >= config.score_threshold
+        keep = best_score >= self.config.score_threshold
         boxes, best_score = boxes[keep], best_score[keep]
-        class_ids = self._needed_ids[best[keep]]
-
         scale, _, _, left, top = geometry
         width, height = image_size
         boxes = (boxes - np.array([left, top, left, top], np.float32)) / scale
         boxes = np.clip(boxes, 0, [width, height, width, height])
+        return boxes, best_score, self._needed_ids[best[keep]]
+
+    def band_candidates(self, raw_outputs, band, image_size):
+        """Candidates of the band pass in image px, without the boxes the band cuts."""
+        first, rows = band
+        blob_height, blob_width = self._band_blob.shape[2:]
+        boxes, scores, class_ids = self.candidates(
+            raw_outputs, (1.0, 0, 0, 0, -first), image_size, (blob_width, blob_height))
+        top_cut = first > 0
+        bottom_cut = first + rows < image_size[1]
+        # Clipped to the image: a box reaching the band's edge from inside shows as one
+        # whose edge lies on the band's first or last row.
+        keep = ~((top_cut & (boxes[:, 1] <= first + BAND_EDGE_PX))
+                 | (bottom_cut & (boxes[:, 3] >= first + rows - BAND_EDGE_PX)))
+        return boxes[keep], scores[keep], class_ids[keep]
+
+    def postprocess(self, raw_outputs, geometry, image_size):
+        return self.select(*self.candidates(raw_outputs, geometry, image_size))
+
+    def select(self, boxes, scores, class_ids):
+        """Class-aware NMS, cross-class NMS and the rider merge of the candidates."""
+        config = self.config
         labels = [self.names[i] for i in class_ids]
         # Vehicles waiting for a rider get their own NMS group (they are no KITTI class).
         groups = np.array([self.class_map.kitti_by_label.get(label, '~' + label)
                            for label in labels])
-        kept = class_aware_nms(boxes, best_score, groups, config.nms_threshold) \
+        kept = class_aware_nms(boxes, scores, groups, config.nms_threshold) \
             if len(labels) else []
         if config.cross_class_nms_threshold < 1.0 and kept:
-            kept = [kept[i] for i in nms(boxes[kept], best_score[kept],
+            kept = [kept[i] for i in nms(boxes[kept], scores[kept],
                                          config.cross_class_nms_threshold)]
-        return self._assemble([(labels[i], int(class_ids[i]), float(best_score[i]), boxes[i])
+        return self._assemble([(labels[i], int(class_ids[i]), float(scores[i]), boxes[i])
                                for i in kept])
 
     def _assemble(self, candidates):
@@ -206,14 +270,31 @@ class Detector:
 
     def detect(self, rgb):
         """Detections in `rgb` (HxWx3 uint8); also fills last_timings_ms per stage."""
-        start = time.perf_counter()
+        clock = time.perf_counter
+        start = clock()
         geometry, size = self.preprocess(rgb)
-        prepared = time.perf_counter()
+        prepared = clock()
         raw = self.infer()
-        inferred = time.perf_counter()
-        detections = self.postprocess(raw, geometry, size)
-        done = time.perf_counter()
-        self.last_timings_ms = {'preprocess': 1e3 * (prepared - start),
-                                'inference': 1e3 * (inferred - prepared),
-                                'postprocess': 1e3 * (done - inferred)}
+        inferred = clock()
+        preprocess_s, inference_s = prepared - start, inferred - prepared
+        found = self.candidates(raw, geometry, size)
+        if self.config.band_height_px:
+            band_start = clock()
+            band = self.preprocess_band(rgb)
+            band_prepared = clock()
+            band_raw = self.infer(self._band_blob)
+            preprocess_s += band_prepared - band_start
+            inference_s += clock() - band_prepared
+            found = [np.concatenate(pair)
+                     for pair in zip(found, self.band_candidates(band_raw, band, size))]
+        detections = self.select(*found)
+        total_s = clock() - start
+        self.last_timings_ms = {'preprocess': 1e3 * preprocess_s,
+                                'inference': 1e3 * inference_s,
+                                'postprocess': 1e3 * (total_s - preprocess_s - inference_s)}
         return detections
+
+
+def _check_rgb(rgb):
+    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+        raise ValueError(f'expected an HxWx3 uint8 RGB image, got {rgb.shape} {rgb.dtype}')

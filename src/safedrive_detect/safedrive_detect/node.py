@@ -30,7 +30,16 @@ PARAMETERS = (
      'IoU above which the weaker box of another class is dropped; 1.0 keeps both'),
     ('threads', DEFAULTS.threads, 'onnxruntime intra-op threads'),
     ('use_cuda', DEFAULTS.use_cuda, 'use the CUDA provider when onnxruntime has it'),
+    ('precision', DEFAULTS.precision,
+     "bundled model only: 'int8' (quantized, built into the cache) or 'fp32'"),
+    ('band_height_px', DEFAULTS.band_height_px,
+     'second pass over this many image rows around the horizon at native resolution; 0 = off'),
+    ('band_centre_fraction', DEFAULTS.band_centre_fraction,
+     'centre row of that band as a fraction of the image height, 0..1'),
 )
+# Warm-up frame before 'ready': KITTI's size (other sizes only re-allocate on frame one).
+WARMUP_SIZE = (375, 1242)
+WARMUP_RUNS = 3
 DEBUG_COLOURS = {'Car': (0, 200, 255), 'Van': (0, 140, 255), 'Truck': (255, 120, 0),
                  'Tram': (200, 0, 200), 'Misc': (160, 160, 160), 'Pedestrian': (255, 40, 40),
                  'Cyclist': (40, 255, 40)}
@@ -71,8 +80,13 @@ class DetectNode(Node):
                                 'also publish detections/image with the boxes drawn')
         try:
             self.detector = Detector(DetectorConfig(**values))
-        except ValueError as error:
+        except (ValueError, FileNotFoundError) as error:
             raise NodeConfigurationError(str(error)) from None
+        # The first runs allocate and pick kernels (61-141 ms measured for the first frame):
+        # do them now, so 'ready' means the first camera frame is served at full speed.
+        warmup = np.full(WARMUP_SIZE + (3,), 127, np.uint8)
+        for _ in range(WARMUP_RUNS):
+            self.detector.detect(warmup)
         self.warned_encodings = set()
         self.publisher = self.create_publisher(Detection2DArray, 'detections', RESULT_QOS)
         self.debug_publisher = self.create_publisher(
@@ -81,7 +95,9 @@ class DetectNode(Node):
         config = self.detector.config
         self.get_logger().info(
             f'ready: model {self.detector.model_path}, input {config.input_width}x'
-            f'{config.input_height}, providers {self.detector.session.get_providers()}, '
+            f'{config.input_height}, band {config.band_height_px} rows, '
+            f'{config.threads} thread(s), providers {self.detector.session.get_providers()}, '
+            f'warm-up {self.detector.last_timings_ms.get("inference", 0.0):.1f} ms inference, '
             f'debug image {"on" if publish_debug else "off"}')
 
     def on_image(self, msg):
