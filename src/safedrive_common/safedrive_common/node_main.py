@@ -1,25 +1,57 @@
-"""The main() every safedrive node shares: environment, init, spin, clean shutdown.
+"""The main() every safedrive node shares: environment, init, spin, shutdown on a signal.
 
 A node that cannot start (bad parameters, missing model file, ...) raises
 NodeConfigurationError (or ValueError/FileNotFoundError) in its constructor; main prints
 one clear line and exits with code 2 instead of a traceback.
+
+How a node stops, and whether that is a clean stop:
+- SIGINT (Ctrl-C; the launcher's orderly shutdown of the whole graph) is the clean stop;
+- SIGTERM and SIGHUP (the launcher stopping the graph because a node died, the launcher
+  itself killed, a terminal closed) and an exception stop it too, but not cleanly.
+The signals only set a flag here (rclpy's own handlers are not installed, since they shut
+the context down at once and the node could no longer publish); the executor spins in
+short slices and stops within SPIN_SLICE_S. The node's close(clean=...) runs while its
+context is still up, so it can still publish a last message (the haptics node withdraws
+the brake request and leaves the fault pattern unless the stop was clean).
 """
+import inspect
+import signal
 import sys
 
 from safedrive_common.env import configure_process_environment
+
+SPIN_SLICE_S = 0.1
+CLEAN_STOP_SIGNAL = signal.SIGINT
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class NodeConfigurationError(Exception):
     """The node's parameters or files do not allow it to start."""
 
 
+def _close(node, clean):
+    close = getattr(node, 'close', None)
+    if not callable(close):
+        return
+    if 'clean' in inspect.signature(close).parameters:
+        close(clean=clean)
+    else:
+        close()
+
+
 def run_node(node_factory, args=None, executor_threads=1):
     configure_process_environment()
     import rclpy
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.executors import (ExternalShutdownException, MultiThreadedExecutor,
+                                 SingleThreadedExecutor)
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args)
+    received = []
+    for number in STOP_SIGNALS:
+        signal.signal(number, lambda signum, _frame: received.append(signum))
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
+    clean = False
     try:
         try:
             node = node_factory()
@@ -27,19 +59,17 @@ def run_node(node_factory, args=None, executor_threads=1):
             print(f'[{getattr(node_factory, "__name__", "node")}] cannot start: {error}',
                   file=sys.stderr, flush=True)
             return 2
-        if executor_threads > 1:
-            executor = MultiThreadedExecutor(num_threads=executor_threads)
-            executor.add_node(node)
-            executor.spin()
-        else:
-            rclpy.spin(node)
+        executor = (MultiThreadedExecutor(num_threads=executor_threads)
+                    if executor_threads > 1 else SingleThreadedExecutor())
+        executor.add_node(node)
+        while not received and rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_SLICE_S)
+        clean = received[:1] == [CLEAN_STOP_SIGNAL]
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
-            close = getattr(node, 'close', None)
-            if callable(close):
-                close()
+            _close(node, clean)
             node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()

@@ -5,9 +5,11 @@ max_danger and the danger node's own haptic_level (which adds its hysteresis). T
 higher of the two never warns less than either source says. The brake request is stricter:
 only max_danger >= 10 asks for it, since a false brake is an intervention, not a warning.
 
-Watchdog: no frame for longer than the timeout (on the caller's clock, from the arrival of
-the last frame), a frame marked invalid, or a non-finite D -> fault pattern, minimum
-on-time reset, brake request withdrawn. The next good frame ends the fault.
+Watchdog: no frame yet since start, no frame for longer than the timeout (on the caller's
+clock, which must be a steady one, from the arrival of the last frame), a frame marked
+invalid, or a D that is not finite or negative -> fault pattern, minimum on-time reset,
+brake request withdrawn. The next good frame ends the fault. The pattern is F from the
+very start: `0` ("no danger") is only ever sent because a valid frame said so.
 """
 from dataclasses import dataclass, field
 import math
@@ -54,10 +56,10 @@ class HapticController:
             raise ValueError(f'watchdog timeout must be > 0 s, got {watchdog_timeout_s}')
         self.watchdog_timeout_s = float(watchdog_timeout_s)
         self.hold = MinimumOnTime(min_on_s)
-        # Start as if a frame had just arrived: no data within the timeout is a fault too.
+        self.started = now
         self.last_arrival = now
         self.received_any = False
-        self.fault = None            # (kind, reason) while in fault
+        self.fault = None            # (kind, reason) while in fault; the first tick sets one
         self.requested_level = 0
         self.pattern = PATTERN_FAULT
         self.last_frame = None
@@ -73,6 +75,9 @@ class HapticController:
                                                  f'({frame.invalid_reason or "no reason"})'))
         if not math.isfinite(frame.max_danger):
             return self._decide(now, ('not finite', f'max_danger is {frame.max_danger}'))
+        if frame.max_danger < 0:
+            return self._decide(now, ('out of range',
+                                      f'max_danger {frame.max_danger} < 0 (D is in [0, 10])'))
         node_level = int(frame.haptic_level)
         if node_level > LEVEL_EBA:
             notes.append(f'haptic_level {node_level} unknown; using Table 3 only')
@@ -85,10 +90,13 @@ class HapticController:
 
     def tick(self, now):
         """Called periodically: ages the data and ends minimum on-times."""
+        if not self.received_any:
+            return self._decide(now, ('no data', f'no danger frame yet, '
+                                                 f'{now - self.started:.2f} s since start'))
         age = now - self.last_arrival
         if age > self.watchdog_timeout_s:
-            what = 'last danger frame' if self.received_any else 'start, no danger frame yet'
-            return self._decide(now, ('stale', f'danger stale: {age:.2f} s since {what} '
+            return self._decide(now, ('stale', f'danger stale: {age:.2f} s since the last '
+                                               f'danger frame '
                                                f'(limit {self.watchdog_timeout_s:.2f} s)'))
         if self.fault is not None:
             # Still invalid (or not finite): keep the fault until a good frame comes.

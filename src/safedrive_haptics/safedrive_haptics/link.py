@@ -7,11 +7,18 @@ The caller only sets the wanted pattern (command(), never blocks). The thread
 - on any port error (USB unplug, pty closed) closes the port and reopens it with
   exponential backoff, then resends the current pattern: no state is lost;
 - sends the fault pattern by itself when the caller stops refreshing its command for
-  stall_timeout_s, so a hung host process cannot leave an old level running.
+  stall_timeout_s, so a hung host process cannot leave an old level running;
+- refuses a port that is not a character device, and drops (and retries later) a port on
+  which nothing answers the first NO_ANSWER_FRAMES frames: a stale emulator link whose
+  pty number was reused by someone's terminal is not the actuator;
+- reports an actuator fault (device error 6) once per episode;
+- on stop() sends the orderly stop (`0`, hold 0) for a clean stop of the system, and the
+  fault pattern F otherwise (the device keeps F: its hold timer also ends in F).
 """
 import collections
 import os
 import select
+import stat
 import threading
 import time
 
@@ -19,6 +26,7 @@ from safedrive_haptics import protocol
 import serial
 
 STANDARD_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
+NO_ANSWER_FRAMES = 10       # frames after a connect with not one valid reply -> not our device
 
 
 class SerialHapticLink:
@@ -60,10 +68,14 @@ class SerialHapticLink:
         self._sent_pattern = None
         self._next_frame_at = 0.0
         self._pending = collections.OrderedDict()     # seq -> monotonic send time
+        self._frames_since_open = 0
+        self._replies_since_open = 0
+        self._final_pattern = protocol.PATTERN_FAULT  # what stop() leaves on the device
 
         self.counters = collections.Counter()         # read through stats()
         self._state = {'connected': False, 'last_error': '', 'sent_pattern': '',
-                       'last_rtt_ms': float('nan'), 'last_ack_at': None}
+                       'last_rtt_ms': float('nan'), 'last_ack_at': None,
+                       'actuator_fault': False}
 
     # ---- caller side ------------------------------------------------------------------
     def start(self):
@@ -87,12 +99,18 @@ class SerialHapticLink:
         last_ack = values.pop('last_ack_at')
         values['last_ack_age_s'] = (time.monotonic() - last_ack) if last_ack else float('inf')
         for key in ('frames_sent', 'acks', 'missed_acks', 'device_errors', 'invalid_replies',
-                    'unexpected_acks', 'connects', 'disconnects', 'open_failures'):
+                    'unexpected_acks', 'connects', 'disconnects', 'open_failures',
+                    'actuator_faults'):
             values.setdefault(key, 0)
         return values
 
-    def stop(self, timeout=2.0):
-        """Tell the device to stop vibrating (best effort), then end the thread."""
+    def stop(self, clean=False, timeout=2.0):
+        """End the thread; the last frame is the orderly stop (`clean`) or F (best effort).
+
+        clean=True only for a user's clean stop of the whole system: the device goes off.
+        Any other stop leaves the fault pattern, which the device keeps for good.
+        """
+        self._final_pattern = protocol.PATTERN_OFF if clean else protocol.PATTERN_FAULT
         self._stopping = True
         self._wake()
         if self._thread.is_alive():
@@ -141,14 +159,20 @@ class SerialHapticLink:
         self._say_goodbye()
 
     def _open(self):
+        mode = os.stat(self.port).st_mode       # follows a link; FileNotFoundError if dangling
+        if not stat.S_ISCHR(mode):
+            raise serial.SerialException(f'{self.port} is not a serial (character) device')
         port = serial.Serial(self.port, self.baud, timeout=0, write_timeout=0.5,
                              exclusive=True)
         try:
+            if not os.isatty(port.fileno()):
+                raise serial.SerialException(f'{self.port} is not a tty')
             port.reset_input_buffer()        # replies to an earlier session are stale
         except (serial.SerialException, OSError):
             port.close()
             raise
         self._serial = port
+        self._frames_since_open = self._replies_since_open = 0
         self._splitter.clear()
         self._sent_pattern = None           # resend the current pattern right away
         self._count('connects')
@@ -214,6 +238,11 @@ class SerialHapticLink:
                 self._count('invalid_replies', self._splitter.overflows - overflows)
 
     def _send(self, pattern, now):
+        if self._frames_since_open >= NO_ANSWER_FRAMES and not self._replies_since_open:
+            raise serial.SerialException(
+                f'no valid reply to {self._frames_since_open} frames: not the actuator '
+                '(a stale link to a pty someone else now uses?)')
+        self._frames_since_open += 1
         seq = self._seq
         self._seq = (self._seq + 1) % protocol.SEQ_MODULO
         self._serial.write(protocol.encode_command(seq, pattern, self.hold_ms))
@@ -236,7 +265,9 @@ class SerialHapticLink:
         except protocol.ProtocolError:
             self._count('invalid_replies')
             return
+        self._replies_since_open += 1
         if isinstance(reply, protocol.Ack):
+            self._actuator_fault(False)
             sent = self._pending.pop(reply.seq, None)
             if sent is None:
                 self._count('unexpected_acks')      # late (already counted missed) or stray
@@ -250,15 +281,31 @@ class SerialHapticLink:
             self._count(f'error_{protocol.ERROR_NAMES.get(reply.code, reply.code)}')
             self._set_state(last_error=f'device error {reply.code} '
                                        f'({protocol.ERROR_NAMES.get(reply.code, "unknown")})')
+            if reply.code == protocol.ERR_ACTUATOR:
+                self._actuator_fault(True)
         else:
-            self._count('invalid_replies')          # a command frame coming back: an echo
+            self._replies_since_open -= 1           # a command frame coming back: an echo
+            self._count('invalid_replies')
+
+    def _actuator_fault(self, active):
+        """Log the start and the end of an actuator fault episode, once each."""
+        with self._lock:
+            changed = self._state['actuator_fault'] != active
+            self._state['actuator_fault'] = active
+        if changed and active:
+            self._count('actuator_faults')
+            self._log('error', f'{self.port}: the device reports an actuator fault (error '
+                               f'{protocol.ERR_ACTUATOR}): it cannot vibrate')
+        elif changed:
+            self._log('info', f'{self.port}: actuator fault cleared (the device acks again)')
 
     def _say_goodbye(self):
         if self._serial is None:
             return
+        pattern = self._final_pattern
+        hold_ms = protocol.STOP_HOLD_MS if pattern == protocol.PATTERN_OFF else self.hold_ms
         try:
-            self._serial.write(protocol.encode_command(self._seq, protocol.PATTERN_OFF,
-                                                       self.hold_ms))
+            self._serial.write(protocol.encode_command(self._seq, pattern, hold_ms))
             self._serial.flush()
         except (serial.SerialException, OSError):
             pass

@@ -1,18 +1,30 @@
 """safedrive-haptics: danger -> haptic actuator on a serial port, brake request, diagnostics.
 
 Thin ROS layer: the decisions are in controller.py, the serial I/O in link.py (its own
-thread, so a slow or vanished port never blocks this executor).
+thread, so a slow or vanished port never blocks this executor). Every time here is on
+the steady clock: with use_sim_time and a stopped /clock the watchdog still fires.
+
+Exit: close(clean=True) only for SIGINT (a user's clean stop of the whole system, see
+safedrive_common.node_main): the device is switched off. Any other exit (SIGTERM from a
+launcher whose sibling crashed, an exception) leaves the fault pattern F, and the device
+keeps it. Both withdraw the brake request first.
 """
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from safedrive_common.node_main import NodeConfigurationError, run_node
 from safedrive_common.params import declare
-from safedrive_common.qos import DANGER_QOS, RESULT_QOS
+from safedrive_common.qos import DANGER_QOS, eba_request_qos
 from safedrive_haptics.controller import DangerFrame, HapticController
 from safedrive_haptics.link import SerialHapticLink, STANDARD_BAUDS
 from safedrive_msgs.msg import Danger, EbaRequest
 
 TICK_PERIOD_S = 0.02     # how often the watchdog ages the data and refreshes the link
+EBA_DEADLINE_PERIODS = 3  # offered deadline of eba/request, in republish periods
+WITHDRAW_ACK_TIMEOUT_S = 0.5    # on exit, wait this long for subscribers to get the withdrawal
 
 
 def _require(ok, name, value, expected):
@@ -45,6 +57,10 @@ class HapticsNode(Node):
                                        'Longest wait between two tries to open the port [s]'),
             'diagnostics_period_s': declare(self, 'diagnostics_period_s', 1.0,
                                             'Period of the /diagnostics status [s]'),
+            'eba_rate_hz': declare(self, 'eba_rate_hz', 10.0,
+                                   'Rate at which the brake request state is republished '
+                                   f'[Hz]; the offered deadline is {EBA_DEADLINE_PERIODS} '
+                                   'periods'),
         }
         self._check(p)
         self.port = p['port']
@@ -53,16 +69,24 @@ class HapticsNode(Node):
         self.link = SerialHapticLink(
             p['port'], p['baud'], p['heartbeat_hz'], p['hold_ms'], p['ack_timeout_s'],
             backoff_max_s=p['reconnect_max_s'], log=self._log_from_link)
-        self.eba_publisher = self.create_publisher(EbaRequest, 'eba/request', RESULT_QOS)
+        self.eba_deadline_s = EBA_DEADLINE_PERIODS / p['eba_rate_hz']
+        self.eba_publisher = self.create_publisher(EbaRequest, 'eba/request',
+                                                   eba_request_qos(self.eba_deadline_s))
+        self.eba_state = EbaRequest(active=False)      # latched; republished by a timer
+        self.eba_publisher.publish(self.eba_state)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(Danger, 'danger', self._on_danger, DANGER_QOS)
-        self.create_timer(TICK_PERIOD_S, self._tick)
-        self.create_timer(p['diagnostics_period_s'], self._publish_diagnostics)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(TICK_PERIOD_S, self._tick, clock=steady)
+        self.create_timer(1.0 / p['eba_rate_hz'], self._republish_eba, clock=steady)
+        self.create_timer(p['diagnostics_period_s'], self._publish_diagnostics, clock=steady)
         self._noted = set()
+        self._closed = False
         self.link.start()
         self.get_logger().info(
             f'driving {self.port} at {p["baud"]} baud, heartbeat {p["heartbeat_hz"]} Hz, '
-            f'watchdog {p["watchdog_timeout_s"]} s')
+            f'watchdog {p["watchdog_timeout_s"]} s (steady clock); fault pattern until the '
+            f'first valid danger frame')
 
     @staticmethod
     def _check(p):
@@ -80,9 +104,13 @@ class HapticsNode(Node):
                  '3 non-negative times (levels 1, 2, 3)')
         for name in ('ack_timeout_s', 'reconnect_max_s', 'diagnostics_period_s'):
             _require(p[name] > 0, name, p[name], 'a time > 0 s')
+        _require(0 < p['eba_rate_hz'] <= 100, 'eba_rate_hz', p['eba_rate_hz'],
+                 'a rate in (0, 100] Hz')
 
-    def _now(self):
-        return self.get_clock().now().nanoseconds * 1e-9
+    @staticmethod
+    def _now():
+        # Steady, not the node's clock: a sim clock that stops must not stop the watchdog.
+        return time.monotonic()
 
     def _on_danger(self, msg):
         try:
@@ -113,10 +141,16 @@ class HapticsNode(Node):
                                  danger=decision.eba.danger)
             if decision.eba.header is not None:
                 request.header = decision.eba.header
-            self.eba_publisher.publish(request)
-            self.get_logger().warn(
-                f'EBA request {"ON" if request.active else "withdrawn"}: '
-                f'track {request.track_id}, D={request.danger:.2f}')
+            self._set_eba(request, 'track {request.track_id}, D={request.danger:.2f}')
+
+    def _set_eba(self, request, why):
+        self.eba_state = request
+        self.eba_publisher.publish(request)
+        self.get_logger().warn(f'EBA request {"ON" if request.active else "withdrawn"}: '
+                               + why.format(request=request))
+
+    def _republish_eba(self):
+        self.eba_publisher.publish(self.eba_state)
 
     def _note_once(self, text):
         if text not in self._noted:
@@ -127,6 +161,8 @@ class HapticsNode(Node):
         # One call site per severity: rclpy refuses a severity change at the same line.
         if level == 'info':
             self.get_logger().info(text)
+        elif level == 'error':
+            self.get_logger().error(text)
         else:
             self.get_logger().warn(text)
 
@@ -137,6 +173,9 @@ class HapticsNode(Node):
         if not stats['connected']:
             status.level = DiagnosticStatus.ERROR
             status.message = f'port not open ({stats["last_error"]})'
+        elif stats['actuator_fault']:
+            status.level = DiagnosticStatus.ERROR
+            status.message = 'the device reports an actuator fault: it cannot vibrate'
         elif fault is not None:
             status.level = DiagnosticStatus.WARN
             status.message = f'fault pattern: {fault[1]}'
@@ -162,8 +201,28 @@ class HapticsNode(Node):
         array.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_publisher.publish(array)
 
-    def close(self):
-        self.link.stop()
+    def close(self, clean=False):
+        """Withdraw the brake request, then leave the device off (clean) or in F."""
+        if self._closed:
+            return
+        self._closed = True
+        last = self.controller.last_frame
+        withdrawal = EbaRequest(active=False, track_id=self.eba_state.track_id,
+                                danger=self.eba_state.danger)
+        if last is not None and last.header is not None:
+            withdrawal.header = last.header
+        if self.eba_state.active:
+            self._set_eba(withdrawal, 'the node stops')
+        else:
+            self.eba_publisher.publish(withdrawal)
+        self.eba_publisher.wait_for_all_acked(
+            Duration(nanoseconds=int(WITHDRAW_ACK_TIMEOUT_S * 1e9)))
+        self.link.stop(clean=clean)
+        if clean:
+            self.get_logger().info('clean stop: the device is switched off')
+        else:
+            self.get_logger().warn('stopping, not a clean stop of the system: the device is '
+                                   'left in the fault pattern')
 
 
 def main(args=None):

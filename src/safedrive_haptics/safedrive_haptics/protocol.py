@@ -11,7 +11,9 @@ Device -> host:
 
 <pattern> is 0-3 (vibration levels) or F (fault pattern: the warning system is not
 working). <hold_ms> is how long the device keeps the pattern without a newer frame; after
-that it stops vibrating on its own, so a dead host never leaves the wheel shaking.
+that it shows F on its own, so a host that dies or hangs can neither leave the wheel
+shaking nor leave it silent as if there were no danger. The one way to switch the device
+off for good is the orderly stop `0` with hold_ms 0 (a user's clean stop of the system).
 See README.md for the full description.
 """
 from dataclasses import dataclass
@@ -20,6 +22,7 @@ VERSION = 1
 MAX_LINE_BYTES = 82          # the NMEA limit, '$' to '\n' included
 SEQ_MODULO = 65536
 MAX_HOLD_MS = 60000
+STOP_HOLD_MS = 0             # with pattern 0 only: orderly stop, off until the next command
 
 PATTERN_OFF = '0'
 PATTERN_FAULT = 'F'
@@ -77,6 +80,8 @@ def _frame(body):
 def encode_command(seq, pattern, hold_ms):
     if pattern not in PATTERNS:
         raise ValueError(f'unknown pattern {pattern!r}; expected one of {PATTERNS}')
+    if int(hold_ms) == STOP_HOLD_MS and pattern != PATTERN_OFF:
+        raise ValueError(f'hold_ms 0 (orderly stop) only with pattern {PATTERN_OFF}')
     return _frame(f'SDH,{VERSION},{seq % SEQ_MODULO},{pattern},{int(hold_ms)}')
 
 
@@ -121,8 +126,11 @@ def parse_line(line):
         seq = _parse_seq(fields[2])
         if fields[3] not in PATTERNS:
             raise ProtocolError(f'unknown pattern {fields[3]!r}', ERR_PATTERN, seq)
-        if not fields[4].isdigit() or not 0 < int(fields[4]) <= MAX_HOLD_MS:
-            raise ProtocolError(f'hold_ms {fields[4]!r} not in 1..{MAX_HOLD_MS}', ERR_HOLD, seq)
+        if not fields[4].isdigit() or not (
+                0 < int(fields[4]) <= MAX_HOLD_MS
+                or (int(fields[4]) == STOP_HOLD_MS and fields[3] == PATTERN_OFF)):
+            raise ProtocolError(f'hold_ms {fields[4]!r} not in 1..{MAX_HOLD_MS} '
+                                f'(0 only with pattern {PATTERN_OFF})', ERR_HOLD, seq)
         return Command(seq, fields[3], int(fields[4]))
     if kind == 'SDA' and len(fields) == 3:
         return Ack(_parse_seq(fields[2]))

@@ -68,12 +68,38 @@ def say(event, **fields):
     print(f'SIM {event} {text}'.rstrip(), flush=True)
 
 
+class LinkError(RuntimeError):
+    """The --link path holds something that is not a stale link of an emulator."""
+
+
+def check_link_path(link):
+    """Refuse to replace anything at `link` but a dangling symlink into /dev/pts.
+
+    Such a link is what an emulator killed by SIGKILL leaves behind (its pty is gone);
+    a link to a live pty may belong to a running emulator, and anything else (a file,
+    a folder, another link) is somebody's data.
+    """
+    if not os.path.lexists(link):
+        return
+    if not os.path.islink(link):
+        raise LinkError(f'--link {link}: exists and is not a symlink; refusing to replace it')
+    target = os.readlink(link)
+    if not target.startswith('/dev/pts/'):
+        raise LinkError(f'--link {link}: a symlink to {target}, not to a pty; '
+                        'refusing to replace it')
+    if os.path.exists(link):
+        raise LinkError(f'--link {link}: points to the live pty {target} (another emulator '
+                        'running?); refusing to replace it')
+
+
 class PtyPort:
     """A pty whose slave side the host opens; --link makes a stable path to it."""
 
     def __init__(self, link=None):
         self.link = link
         self.master = self.slave = None
+        self.path = None
+        self.linked = False         # True while the link at self.link is ours
 
     def open(self):
         self.master, self.slave = os.openpty()
@@ -81,14 +107,20 @@ class PtyPort:
         # Keeping our slave fd open also keeps master reads from failing between hosts.
         tty.setraw(self.slave)
         os.set_blocking(self.master, False)
-        path = os.ttyname(self.slave)
+        path = self.path = os.ttyname(self.slave)
         if self.link:
+            try:
+                check_link_path(self.link)
+            except LinkError:
+                self.close()
+                raise
             temporary = f'{self.link}.tmp{os.getpid()}'
             os.makedirs(os.path.dirname(os.path.abspath(self.link)), exist_ok=True)
             if os.path.lexists(temporary):
                 os.unlink(temporary)
             os.symlink(path, temporary)
             os.replace(temporary, self.link)       # atomic: the link never dangles half-made
+            self.linked = True
         say('port', path=path, link=self.link or '')
         return path
 
@@ -98,8 +130,10 @@ class PtyPort:
         os.close(self.master)
         os.close(self.slave)
         self.master = self.slave = None
-        if self.link and os.path.lexists(self.link):
-            os.unlink(self.link)                   # like a USB device node disappearing
+        # Like a USB device node disappearing; only our own link, never what replaced it.
+        if self.linked and os.path.islink(self.link) and os.readlink(self.link) == self.path:
+            os.unlink(self.link)
+        self.linked = False
 
     def write(self, data):
         try:
@@ -131,8 +165,13 @@ class Emulator:
                 self.reopen_at = None
                 self.device.reset()
                 self.splitter.clear()
-                self.port.open()
-            self._report(self.device.tick(now), now)
+                try:
+                    self.port.open()
+                except LinkError as error:
+                    say('error', reason=repr(str(error)))
+                    self.running = False
+            if self.port.master is not None:       # unplugged: no power, no timers
+                self._report(self.device.tick(now), now)
             inputs = [self.control_fd] if self.control_fd is not None else []
             if self.port.master is not None:
                 inputs.append(self.port.master)
@@ -227,7 +266,8 @@ class Emulator:
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--link', help='also make a symlink at this path to the pty')
+    parser.add_argument('--link', help='also make a symlink at this path to the pty; only a '
+                        'dangling link into /dev/pts (left by a killed emulator) is replaced')
     parser.add_argument('--drop-acks', type=float, default=0.0, metavar='FRACTION',
                         help='fraction of commands left unanswered (default 0)')
     parser.add_argument('--log-frames', action='store_true', help='print every frame')
@@ -244,6 +284,9 @@ def main(argv=None):
         emulator.run()
     except KeyboardInterrupt:
         pass
+    except LinkError as error:
+        print(f'safedrive-haptics-sim: {error}', file=sys.stderr, flush=True)
+        return 2
     finally:
         emulator.port.close()
         say('quit')

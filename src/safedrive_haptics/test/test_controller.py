@@ -88,10 +88,23 @@ def test_watchdog_stale_faults_once_and_recovers():
     assert back.pattern == '2' and back.fault_cleared
 
 
-def test_watchdog_from_start_without_any_frame():
+def test_fault_pattern_from_the_start_until_the_first_valid_frame():
     c = controller(now=100.0)
-    assert c.tick(100.2).fault_started is None
-    assert 'no danger frame yet' in c.tick(100.4).fault_started
+    assert c.pattern == 'F'
+    first = c.tick(100.0)
+    assert first.pattern == 'F' and 'no danger frame yet' in first.fault_started
+    for step in range(1, 30):                   # never 0 before a frame said "no danger"
+        later = c.tick(100.0 + 0.02 * step)
+        assert later.pattern == 'F' and later.fault_started is None
+    assert c.on_danger(DangerFrame(valid=False, max_danger=0.0), 100.7).pattern == 'F'
+    back = c.on_danger(good(0.0), 100.8)
+    assert back.pattern == '0' and back.fault_cleared
+
+
+def test_negative_danger_is_invalid():
+    c = controller()
+    decision = c.on_danger(good(-1.0), 0.0)
+    assert decision.pattern == 'F' and '< 0' in decision.fault_started
 
 
 def test_invalid_frames_fault_once_and_withdraw_the_brake():

@@ -1,5 +1,7 @@
 """The serial link against the emulator over a real pty (separate process, no mocks)."""
+import os
 import time
+import tty
 
 import pytest
 
@@ -150,9 +152,46 @@ def test_heartbeat_rate_and_stall_guard(emulator, link):
     emulator.events('level', mark, timeout=LEVEL_TIMEOUT_S, where=lambda f: f['new'] == 'F')
 
 
-def test_clean_stop_silences_the_device(emulator, link):
+def test_clean_stop_switches_the_device_off_for_good(emulator, link):
     Refresher(link).hold('3', 0.5)
+    mark = emulator.mark()
+    link.stop(clean=True)
+    change = emulator.events('level', mark, timeout=5.0)[0]
+    assert change['new'] == '0' and change['reason'] == 'stop'
+    time.sleep(1.0)                                  # twice hold_ms: no timer runs out
+    assert emulator.events('level', mark) == [change]
+
+
+def test_any_other_stop_leaves_the_fault_pattern(emulator, link):
+    Refresher(link).hold('2', 0.5)
     mark = emulator.mark()
     link.stop()
     change = emulator.events('level', mark, timeout=5.0)[0]
-    assert change['new'] == '0' and change['reason'] == 'command'
+    assert (change['old'], change['new'], change['reason']) == ('2', 'F', 'command')
+    time.sleep(1.0)                                  # the hold runs out into F again
+    assert emulator.events('level', mark) == [change]
+
+
+def test_a_port_that_is_not_a_tty_is_refused(link_path, link):
+    link_path.write_text('not a device\n')
+    wait_until(lambda: 'not a serial (character) device' in link.stats()['last_error'],
+               what='the regular file to be refused')
+    assert not link.stats()['connected'] and link.stats()['connects'] == 0
+    assert link_path.read_text() == 'not a device\n'          # nothing written into it
+
+
+def test_a_pty_where_nothing_answers_is_dropped(link_path, link):
+    """A stale link to a pty number someone else got later: that is not the actuator."""
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    os.symlink(os.ttyname(slave), link_path)
+    try:
+        wait_until(lambda: link.stats()['disconnects'] >= 1, timeout=10.0,
+                   what='the silent pty to be dropped')
+        assert 'no valid reply to 10 frames' in link.stats()['last_error']
+        assert any('not the actuator' in m for m in link.messages)
+        written = os.read(master, 4096)
+        assert written.count(b'$SDH,') <= 12, written     # it did not keep talking
+    finally:
+        os.close(master)
+        os.close(slave)

@@ -6,7 +6,9 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray
 import pytest
-from safedrive_common.qos import DANGER_QOS, RESULT_QOS
+from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+from rclpy.qos_event import SubscriptionEventCallbacks
+from safedrive_common.qos import DANGER_QOS, EBA_DEADLINE_S, eba_request_qos
 from safedrive_common.testing import ManagedProcess, RosPeer, venv_script
 from safedrive_haptics.emulator_process import EmulatorProcess
 from safedrive_msgs.msg import Danger, EbaRequest
@@ -22,7 +24,10 @@ class Graph(RosPeer):
         self.publisher = self.node.create_publisher(Danger, 'danger', DANGER_QOS)
         self.eba = []
         self.diagnostics = []
-        self.node.create_subscription(EbaRequest, 'eba/request', self.eba.append, RESULT_QOS)
+        self.deadlines_missed = []
+        self.node.create_subscription(
+            EbaRequest, 'eba/request', self.eba.append, eba_request_qos(),
+            event_callbacks=SubscriptionEventCallbacks(deadline=self.deadlines_missed.append))
         self.node.create_subscription(DiagnosticArray, '/diagnostics',
                                       self.diagnostics.append, 10)
         self.stamp = 0
@@ -99,22 +104,71 @@ def test_one_quiet_frame_does_not_cut_a_warning(system):
     assert sim.current_pattern() == '0'
 
 
-def test_brake_request_only_at_ten(system):
+def test_brake_request_only_at_ten_and_republished_as_a_state(system):
     _, _, graph = system
     graph.publish(0.0, 0.3)
     graph.eba.clear()
     graph.publish(9.99, 0.5)
-    assert not graph.eba
+    assert graph.eba and not any(m.active for m in graph.eba)     # republished, inactive
     first_stamp = graph.stamp + 1
-    graph.publish(10.0, 0.5, track=42)
+    mark = len(graph.eba)
+    graph.publish(10.0, 1.0, track=42)
+    active = [m for m in graph.eba[mark:] if m.active]
     graph.publish(0.0, 0.5)
-    deadline = time.monotonic() + TIMEOUT_S
-    while len(graph.eba) < 2 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    on, off = graph.eba[:2]
-    assert (on.active, on.track_id, on.danger) == (True, 42, 10.0)
-    assert on.header.stamp.sec == first_stamp and on.header.frame_id == 'camera'
-    assert (off.active, off.track_id) == (False, 42)
+    # The state is sent again at eba_rate_hz (10 Hz) with the stamp of the frame that set it.
+    assert len(active) >= 5, f'{len(active)} active requests in 1 s'
+    assert {(m.track_id, m.danger, m.header.stamp.sec, m.header.frame_id)
+            for m in active} == {(42, 10.0, first_stamp, 'camera')}
+    after = graph.eba[mark + len(active):]
+    assert after and not after[-1].active and after[-1].track_id == 42
+
+
+def test_eba_request_is_latched_and_offers_a_deadline(system):
+    """A late subscriber learns an active request at once; the QoS is a state's QoS."""
+    _, _, graph = system
+    publishers = graph.node.get_publishers_info_by_topic('/eba/request')
+    assert len(publishers) == 1
+    qos = publishers[0].qos_profile
+    assert qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert qos.reliability == ReliabilityPolicy.RELIABLE
+    assert 0 < qos.deadline.nanoseconds <= EBA_DEADLINE_S * 1e9
+    flood = threading.Thread(target=graph.publish, args=(10.0, 2.0), kwargs={'track': 9})
+    flood.start()
+    try:
+        time.sleep(0.8)
+        late = []
+        graph.node.create_subscription(EbaRequest, 'eba/request', late.append,
+                                       eba_request_qos())
+        graph.wait_until(lambda: late, 'the late subscriber to get the state')
+        assert late[0].active and late[0].track_id == 9
+    finally:
+        flood.join()
+    graph.publish(0.0, 0.5)
+
+
+def test_actuator_fault_is_an_error_logged_once_per_episode(system):
+    node, sim, graph = system
+    graph.publish(7.5, 0.5)
+    publisher = threading.Thread(target=graph.publish, args=(7.5, 6.0))
+    publisher.start()            # keeps the watchdog quiet while diagnostics are awaited
+    try:
+        log_mark = len(node.lines)
+        sim.send('actuator-fault on')
+        time.sleep(2.0)
+        values, status = graph.latest_diagnostics(len(graph.diagnostics))
+        assert status.level == status.ERROR and 'actuator' in status.message, status
+        assert values['actuator_fault'] == 'True'
+        faults = [line for line in node.lines[log_mark:]
+                  if 'reports an actuator fault' in line]
+        assert len(faults) == 1 and 'ERROR' in faults[0], node.lines[log_mark:]
+        sim.send('actuator-fault off')
+        time.sleep(1.0)
+        values, status = graph.latest_diagnostics(len(graph.diagnostics))
+        assert status.level == status.OK and values['actuator_fault'] == 'False', status
+        assert sum('actuator fault cleared' in line for line in node.lines[log_mark:]) == 1
+        assert int(values['actuator_faults']) == 1
+    finally:
+        publisher.join()
 
 
 def test_watchdog_on_stale_danger(system):
@@ -191,13 +245,16 @@ def test_heartbeat_keeps_its_rate_while_danger_floods(system):
     assert {f['pattern'] for f in frames} == {'2'}
 
 
-def test_device_stops_by_itself_when_the_host_dies(system):
+def test_device_falls_to_fault_and_consumers_see_a_dead_publisher_when_the_host_dies(system):
     node, sim, graph = system
-    graph.publish(9.5, 0.5)
-    mark = sim.mark()
+    graph.publish(10.5, 0.5)
+    mark, missed = sim.mark(), len(graph.deadlines_missed)
     os.killpg(node.process.pid, signal.SIGKILL)
     change = sim.events('level', mark, timeout=TIMEOUT_S)[0]
-    assert (change['new'], change['reason']) == ('0', 'hold_expired')
+    assert (change['old'], change['new'], change['reason']) == ('3', 'F', 'hold_expired')
+    # No withdrawal could be sent: the brake consumer learns it from the missed deadline.
+    graph.wait_until(lambda: len(graph.deadlines_missed) > missed, 'a missed deadline')
+    assert graph.eba[-1].active
 
 
 def test_bad_parameter_stops_the_node_with_a_clear_message():

@@ -80,7 +80,7 @@ def test_splitter_drops_endless_garbage_but_keeps_a_frame_start():
     assert splitter.feed(ack[6:]) == [ack]
 
 
-def test_device_acks_sets_pattern_and_stops_when_hold_runs_out():
+def test_device_acks_sets_pattern_and_falls_to_fault_when_hold_runs_out():
     device = HapticDevice()
     reply, change = device.on_line(protocol.encode_command(3, '2', 500), now=10.0)
     assert reply == protocol.encode_ack(3)
@@ -88,7 +88,31 @@ def test_device_acks_sets_pattern_and_stops_when_hold_runs_out():
     assert device.on_line(protocol.encode_command(4, '2', 500), now=10.1)[1] is None
     assert device.tick(10.59) is None
     change = device.tick(10.6)
-    assert (change.new, change.reason) == ('0', 'hold expired')
+    # A silent host is a broken warning system: F, never a quiet 0.
+    assert (change.new, change.reason) == ('F', 'hold expired')
+    assert device.tick(100.0) is None and device.pattern == 'F'
+
+
+def test_only_the_orderly_stop_switches_the_device_off_for_good():
+    device = HapticDevice()
+    device.on_line(protocol.encode_command(1, '3', 500), now=0.0)
+    reply, change = device.on_line(protocol.encode_command(2, '0', 0), now=0.1)
+    assert reply == protocol.encode_ack(2) and (change.new, change.reason) == ('0', 'stop')
+    assert device.tick(1000.0) is None and device.pattern == '0'
+    with pytest.raises(ValueError):
+        protocol.encode_command(3, 'F', 0)
+    reply, _ = device.on_line(_with_checksum('SDH,1,3,2,0'), now=0.2)
+    assert protocol.parse_line(reply) == protocol.DeviceError(3, protocol.ERR_HOLD)
+
+
+def test_a_device_that_never_hears_a_host_shows_the_fault_pattern():
+    device = HapticDevice(now=5.0)
+    assert device.pattern == '0' and device.tick(5.0 + 2.9) is None
+    change = device.tick(5.0 + 3.0)
+    assert (change.old, change.new, change.reason) == ('0', 'F', 'no host since power-on')
+    device.reset()                               # power cycle; the first tick arms the wait
+    assert device.tick(50.0) is None and device.tick(52.9) is None
+    assert device.tick(53.0).new == 'F'
 
 
 def test_device_answers_garbage_with_error_and_keeps_pattern():
