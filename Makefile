@@ -5,6 +5,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 BAG ?= bags/kitti_2011_09_26_drive_0052
 OUT ?= out
+# make demo CAMERA_ONLY=1: the graph with the camera as the only ego-speed source.
+DEMO_GRAPH := $(if $(filter 1,$(CAMERA_ONLY)),--graph src/safedrive_bringup/config/graph_camera_only.yaml)
 
 # DDS never leaves this machine; each make run gets its own domain unless the user set one.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
@@ -27,7 +29,7 @@ lint: env
 	$(PY) -m pytest test/test_lint.py
 
 demo: env
-	$(VENV)/bin/safedrive-demo --bag $(BAG) --out $(OUT)
+	$(VENV)/bin/safedrive-demo --bag $(BAG) --out $(OUT) $(DEMO_GRAPH)
 
 bench: env
 	$(VENV)/bin/safedrive-bench --bag $(BAG) --out $(OUT)
