@@ -17,13 +17,26 @@ IMAGE_TYPES = ('sensor_msgs/msg/Image', 'sensor_msgs/msg/CompressedImage',
                'sensor_msgs/msg/PointCloud2')
 
 
+TF_STATIC_TOPIC = '/tf_static'
+
+
 class BagExistsError(FileExistsError):
     """The output bag folder exists already."""
 
 
-def publisher_qos(msgtype):
-    """rclpy QoS the player offers for a type: images depth-1 reliable, others reliable."""
+def static_tf_qos():
+    """/tf_static as tf2_ros's StaticTransformBroadcaster offers it: latched, depth 1."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def publisher_qos(msgtype, topic=None):
+    """rclpy QoS for a topic with no QoS of its own in the bag (written by the converter,
+    or an old bag): images depth-1 reliable, /tf_static latched, others reliable."""
     from safedrive_common import qos
+    if topic == TF_STATIC_TOPIC:
+        return static_tf_qos()
     return qos.IMAGE_PUBLISHER_QOS if msgtype in IMAGE_TYPES else qos.STATE_PUBLISHER_QOS
 
 
@@ -36,6 +49,34 @@ def to_bag_qos(profile):
         durability=QosDurability[profile.durability.name], deadline=never, lifespan=never,
         liveliness=QosLiveliness[profile.liveliness.name],
         liveliness_lease_duration=never, avoid_ros_namespace_conventions=False)
+
+
+def from_bag_qos(profiles, msgtype, topic):
+    """The rclpy QoS to replay a topic with: what its publishers offered when recorded.
+
+    rosbag2 stores one profile per publisher; like `ros2 bag play`, the topic is reliable
+    only if all were, transient local only if all were. History and depth come from the
+    first profile (publisher_qos() when the bag has no usable profile).
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+    profile = publisher_qos(msgtype, topic)
+    profiles = list(profiles or ())
+    if not profiles:
+        return profile
+    reliabilities = {p.reliability.name for p in profiles}
+    durabilities = {p.durability.name for p in profiles}
+    if reliabilities <= {'RELIABLE', 'BEST_EFFORT'}:
+        profile.reliability = ReliabilityPolicy.RELIABLE if reliabilities == {'RELIABLE'} \
+            else ReliabilityPolicy.BEST_EFFORT
+    if durabilities <= {'VOLATILE', 'TRANSIENT_LOCAL'}:
+        profile.durability = DurabilityPolicy.TRANSIENT_LOCAL \
+            if durabilities == {'TRANSIENT_LOCAL'} else DurabilityPolicy.VOLATILE
+    first = profiles[0]
+    if first.history.name == 'KEEP_ALL':
+        profile.history = HistoryPolicy.KEEP_ALL
+    elif first.history.name == 'KEEP_LAST' and first.depth > 0:
+        profile.history, profile.depth = HistoryPolicy.KEEP_LAST, int(first.depth)
+    return profile
 
 
 class AtomicBagWriter:
@@ -80,12 +121,17 @@ class AtomicBagWriter:
     def set_custom_data(self, key, value):
         self._writer.set_custom_data(key, str(value))
 
-    def add_topic(self, topic, msgtype, qos_profile=None):
+    def add_topic(self, topic, msgtype, qos_profiles=None):
+        """Add a topic once; qos_profiles: the rclpy QoS its publishers offer (one or a
+        list, as rosbag2 stores them), default publisher_qos()."""
         if topic not in self._connections:
-            profile = qos_profile if qos_profile is not None else publisher_qos(msgtype)
+            if qos_profiles is None:
+                qos_profiles = [publisher_qos(msgtype, topic)]
+            elif not isinstance(qos_profiles, (list, tuple)):
+                qos_profiles = [qos_profiles]
             self._connections[topic] = self._writer.add_connection(
                 topic, msgtype, typestore=typestore(), serialization_format='cdr',
-                offered_qos_profiles=[to_bag_qos(profile)])
+                offered_qos_profiles=[to_bag_qos(p) for p in qos_profiles])
             self.counts[topic] = 0
         return self._connections[topic]
 

@@ -12,8 +12,10 @@ import time
 
 from safedrive_bag_tools import kitti_raw, messages
 from safedrive_bag_tools.bagio import AtomicBagWriter, BagExistsError
-from safedrive_bag_tools.frames import (CAMERA_FRAME, CameraMount, GPS_FRAME, read_velo_to_cam,
-                                        VEHICLE_FRAME, VELODYNE_FRAME, velodyne_to_vehicle)
+from safedrive_bag_tools.frames import (CAMERA_FRAME, CameraMount, GPS_FRAME,
+                                        read_rigid_calibration, read_velo_to_cam,
+                                        static_transforms, VEHICLE_FRAME, VELODYNE_FRAME,
+                                        velodyne_to_vehicle)
 from safedrive_bag_tools.lidar_odometry import LidarOdometry
 from safedrive_bag_tools.tracklets import boxes_by_frame, read_tracklets
 from safedrive_common.kitti import KittiFormatError, read_raw_camera_calibration
@@ -28,6 +30,7 @@ TOPIC_TWIST = '/vehicle/twist'
 TOPIC_FIX = '/vehicle/fix'
 TOPIC_POINTS = '/velodyne/points'
 TOPIC_GROUND_TRUTH = '/ground_truth/objects'
+TOPIC_TF_STATIC = '/tf_static'
 
 ATTRIBUTION = ('KITTI raw data, Geiger, Lenz, Stiller, Urtasun, "Vision meets Robotics: '
                'The KITTI Dataset", IJRR 2013; CC BY-NC-SA 3.0')
@@ -130,6 +133,7 @@ class _DriveConverter:
             raise KittiFormatError(
                 f'{layout.drive_dir / "velodyne_points" / "data"}: not found (--lidar)')
         self.boxes = self._ground_truth()
+        self.transforms, self.tf_source = self._static_transforms()
         self.odometry = LidarOdometry() if self.ego_source == 'lidar' else None
 
     def _oxts_stamps(self):
@@ -149,6 +153,25 @@ class _DriveConverter:
                  TOPIC_GROUND_TRUTH)
         return boxes_by_frame(tracklets, transform)
 
+    def _static_transforms(self):
+        """TF edges of the drive; the velodyne and IMU parts only where calibrated."""
+        layout, parts = self.layout, ['base_link -> camera_optical_frame: camera mount']
+        velo = imu = None
+        if layout.calib_velo_to_cam.is_file():
+            velo = read_velo_to_cam(layout.calib_velo_to_cam)
+            parts.append('-> velodyne: calib_velo_to_cam, R_rect_00, P_rect_02 offset')
+            if layout.calib_imu_to_velo.is_file():
+                imu = read_rigid_calibration(layout.calib_imu_to_velo)
+                parts.append('-> imu -> gps: calib_imu_to_velo, identity')
+            else:
+                LOG.warning('%s: not found; /tf_static has no imu frame',
+                            layout.calib_imu_to_velo)
+        else:
+            LOG.warning('%s: not found; /tf_static has no velodyne or imu frame',
+                        layout.calib_velo_to_cam)
+        return (static_transforms(self.calibration, velo, imu, self.options.mount),
+                ' '.join(parts))
+
     def custom_data(self):
         options = self.options
         encoding = {None: 'rgb8 sensor_msgs/Image', 'png': 'png (the original files)',
@@ -166,6 +189,8 @@ class _DriveConverter:
             'safedrive.camera_to_bumper_m': str(options.mount.to_bumper_m),
             'safedrive.vehicle_frame': f'{VEHICLE_FRAME}: REP 103, origin on the road below '
                                        'the middle of the front bumper',
+            'safedrive.tf_static': self.tf_source,
+            'safedrive.camera_info': 'monocular: P = [K | 0], R = I (camera 2 offset in TF)',
             'safedrive.missing_images': (
                 'skipped frames ' + ' '.join(str(f) for f in self.layout.missing_frames)
                 + ' (image_02/data has no PNG for them; the bag has no message there)')
@@ -175,6 +200,8 @@ class _DriveConverter:
     def convert_frame(self, index, frame):
         layout, options, calibration = self.layout, self.options, self.calibration
         stamp = self.camera_stamps[index]
+        if index == 0:
+            self._write(TOPIC_TF_STATIC, messages.tf_message(self.transforms, stamp), stamp)
         png, rgb = kitti_raw.read_png_rgb(layout.image_path(frame), calibration.width,
                                           calibration.height)
         if options.compress is None:

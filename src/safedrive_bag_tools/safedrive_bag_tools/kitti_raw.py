@@ -34,6 +34,7 @@ class DriveLayout:
     drive_dir: Path
     calib_cam_to_cam: Path
     calib_velo_to_cam: Path
+    calib_imu_to_velo: Path
     frames: list                     # frame indices, sorted, from image_02/data/*.png
     missing_frames: list = ()        # frames the drive has (0..last) without their .png
     image_timestamps: Path = None
@@ -77,6 +78,7 @@ def find_drive(drive_dir):
         drive_dir=drive_dir,
         calib_cam_to_cam=day_dir / 'calib_cam_to_cam.txt',
         calib_velo_to_cam=day_dir / 'calib_velo_to_cam.txt',
+        calib_imu_to_velo=day_dir / 'calib_imu_to_velo.txt',
         frames=sorted(frames),
         missing_frames=missing_frames(frames),
         image_timestamps=_existing(drive_dir / 'image_02' / 'timestamps.txt'),

@@ -5,6 +5,7 @@ registered from the same .msg files the live graph uses.
 """
 import cv2
 import numpy as np
+from safedrive_bag_tools.frames import rotation_to_quaternion
 from safedrive_common.bag_types import typestore
 
 IMAGE = 'sensor_msgs/msg/Image'
@@ -14,6 +15,7 @@ TWIST = 'geometry_msgs/msg/TwistStamped'
 NAV_SAT_FIX = 'sensor_msgs/msg/NavSatFix'
 POINT_CLOUD = 'sensor_msgs/msg/PointCloud2'
 GROUND_TRUTH = 'safedrive_msgs/msg/GroundTruthObjectArray'
+TF_MESSAGE = 'tf2_msgs/msg/TFMessage'
 
 # The plain values: Foxglove reads only these (not compressed_image_transport's verbose
 # 'rgb8; jpeg compressed bgr8'), and image_transport decodes them as bgr8 JPEG/PNG.
@@ -81,15 +83,26 @@ def decode_compressed_to_image(data):
     return serialize(out)
 
 
+def monocular_projection(P_rect):
+    """P of one rectified camera as ROS states it: [K | 0] (Tx = Ty = 0).
+
+    KITTI's P_rect_02 carries camera 2's offset from camera 0 in its 4th column; for a
+    monocular consumer (image_geometry) that column means a stereo baseline. The offset
+    goes into TF instead (frames.static_transforms).
+    """
+    P = np.zeros((3, 4))
+    P[:, :3] = np.asarray(P_rect, dtype=float)[:, :3]
+    return P
+
+
 def camera_info(calibration, stamp_ns, frame_id):
-    """Rectified camera: K from P, zero distortion, R = R_rect_00, P = P_rect_02."""
-    P = calibration.P_rect
+    """Rectified monocular camera: K = P[:, :3], zero distortion, R = I, P = [K | 0]."""
+    P = monocular_projection(calibration.P_rect)
     return _type(CAMERA_INFO)(
         header=header(stamp_ns, frame_id), height=calibration.height,
         width=calibration.width, distortion_model='plumb_bob', d=np.zeros(5),
-        k=np.asarray(P[:, :3], dtype=float).reshape(-1),
-        r=np.asarray(calibration.R_rect, dtype=float).reshape(-1),
-        p=np.asarray(P, dtype=float).reshape(-1), binning_x=0, binning_y=0,
+        k=P[:, :3].reshape(-1), r=np.eye(3).reshape(-1), p=P.reshape(-1),
+        binning_x=0, binning_y=0,
         roi=_type('sensor_msgs/msg/RegionOfInterest')(
             x_offset=0, y_offset=0, height=0, width=0, do_rectify=False))
 
@@ -147,3 +160,17 @@ def ground_truth(boxes, stamp_ns, frame_id):
                     occlusion=box.occlusion, truncation=box.truncation)
                for box in boxes]
     return _type(GROUND_TRUTH)(header=header(stamp_ns, frame_id), objects=objects)
+
+
+def tf_message(edges, stamp_ns):
+    """[(parent, child, 4x4)] -> tf2_msgs/TFMessage of TransformStamped (parent <- child)."""
+    vector, quaternion = _type('geometry_msgs/msg/Vector3'), _type('geometry_msgs/msg/Quaternion')
+    transforms = []
+    for parent, child, matrix in edges:
+        q = rotation_to_quaternion(matrix[:3, :3])
+        transforms.append(_type('geometry_msgs/msg/TransformStamped')(
+            header=header(stamp_ns, parent), child_frame_id=child,
+            transform=_type('geometry_msgs/msg/Transform')(
+                translation=vector(*(float(v) for v in matrix[:3, 3])),
+                rotation=quaternion(*(float(v) for v in q)))))
+    return _type(TF_MESSAGE)(transforms=transforms)

@@ -3,6 +3,9 @@
 The serialized CDR goes straight to rclpy publishers (Publisher.publish accepts bytes):
 no per-message deserialization, except CompressedImage with --decompress, which becomes
 the rgb8 sensor_msgs/Image a live camera driver would publish on /camera/image_raw.
+Any type with an installed ROS interface package plays; each topic is offered with the
+QoS its publishers offered when it was recorded (the bag's offered_qos_profiles), so
+/tf_static replays latched.
 
 Python API (the demo and benchmark use it):
     summary = play_bag('bags/kitti_2011_09_26_drive_0052', PlayOptions(decompress=True))
@@ -12,6 +15,7 @@ or, inside a running rclpy context with a node of your own:
 import argparse
 from dataclasses import dataclass, field
 import importlib
+import itertools
 import signal
 import sys
 import threading
@@ -20,7 +24,7 @@ import time
 import numpy as np
 from rosbags.rosbag2 import Reader
 
-from safedrive_bag_tools.bagio import publisher_qos
+from safedrive_bag_tools.bagio import from_bag_qos
 from safedrive_bag_tools.messages import COMPRESSED_IMAGE, decode_compressed_to_image, IMAGE
 
 SETTLE_S = 0.3   # after matching: the subscriber side may still be matching the writer
@@ -33,6 +37,7 @@ class PlayOptions:
     loop: bool = False
     start_s: float = 0.0              # skip the first start_s seconds of the bag
     topics: list = None               # bag topics to play; None: all
+    exclude: list = None              # bag (or output) topics never to play
     clock: bool = False               # publish /clock (rosgraph_msgs/Clock) with bag time
     clock_hz: float = 40.0
     decompress: bool = False          # CompressedImage X/compressed -> rgb8 Image on X
@@ -73,9 +78,18 @@ class PlaybackSummary:
 
 
 def message_class(msgtype):
-    """'sensor_msgs/msg/Image' -> the rclpy message class."""
+    """'sensor_msgs/msg/Image' -> the rclpy message class (ImportError when not installed)."""
     package, kind, name = msgtype.split('/')
-    return getattr(importlib.import_module(f'{package}.{kind}'), name)
+    try:
+        return getattr(importlib.import_module(f'{package}.{kind}'), name)
+    except (ImportError, AttributeError) as error:
+        raise ImportError(f'no Python interface for {msgtype} (install the ROS package '
+                          f'{package}): {error}') from None
+
+
+def _is_latched(qos):
+    from rclpy.qos import DurabilityPolicy
+    return qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
 
 
 @dataclass
@@ -84,6 +98,7 @@ class _Output:
     msgtype: str
     publisher: object
     decompress: bool
+    latched: bool = False     # transient local: late subscribers get the last message
 
 
 class BagPlayer:
@@ -96,30 +111,57 @@ class BagPlayer:
             raise ValueError(f'rate must be > 0, not {self.options.rate}')
         self.reader = Reader(bag_path)
         self.reader.open()
-        available = sorted({c.topic for c in self.reader.connections})
-        wanted = self.options.topics
-        missing = sorted(set(wanted or ()) - set(available))
-        if missing:
-            raise ValueError(f'{bag_path}: no topic {", ".join(missing)}; the bag has '
-                             f'{", ".join(available)}')
-        self.connections = [c for c in self.reader.connections
-                            if wanted is None or c.topic in wanted]
-        self.outputs = {}       # connection id -> _Output
-        by_topic = {}
-        for connection in self.connections:
-            topic, msgtype = connection.topic, connection.msgtype
-            decompress = self.options.decompress and msgtype == COMPRESSED_IMAGE
-            if decompress:
-                topic, msgtype = topic.removesuffix('/compressed'), IMAGE
-            if topic not in by_topic:
-                by_topic[topic] = _Output(topic, msgtype, node.create_publisher(
-                    message_class(msgtype), topic, publisher_qos(msgtype)), decompress)
-            self.outputs[connection.id] = by_topic[topic]
+        try:
+            self._open_outputs(bag_path)
+        except Exception:
+            self.reader.close()
+            raise
         self.clock_publisher = None
         if self.options.clock:
             from rclpy.qos import QoSProfile
             from rosgraph_msgs.msg import Clock
             self.clock_publisher = node.create_publisher(Clock, '/clock', QoSProfile(depth=1))
+
+    def _open_outputs(self, bag_path):
+        options, node = self.options, self.node
+        available = sorted({c.topic for c in self.reader.connections})
+        wanted = options.topics
+        missing = sorted(set(wanted or ()) - set(available))
+        if missing:
+            raise ValueError(f'{bag_path}: no topic {", ".join(missing)}; the bag has '
+                             f'{", ".join(available)}')
+        duration_s = (self.reader.end_time - self.reader.start_time) * 1e-9 \
+            if self.reader.message_count else 0.0
+        if options.start_s < 0 or options.start_s > duration_s:
+            raise ValueError(f'{bag_path}: --start {options.start_s:g} s is outside the '
+                             f'bag, which lasts {duration_s:.3f} s')
+        excluded = set(options.exclude or ())
+        self.connections, self.outputs, by_topic = [], {}, {}   # outputs: connection id
+        for connection in self.reader.connections:
+            topic, msgtype = connection.topic, connection.msgtype
+            decompress = options.decompress and msgtype == COMPRESSED_IMAGE
+            if decompress:
+                topic, msgtype = topic.removesuffix('/compressed'), IMAGE
+            if (wanted is not None and connection.topic not in wanted) or \
+                    excluded & {connection.topic, topic}:
+                continue
+            if topic not in by_topic:
+                try:
+                    msg_class = message_class(msgtype)
+                except ImportError as error:
+                    if wanted is not None:
+                        raise ValueError(f'{bag_path}: {connection.topic}: {error}') from None
+                    node.get_logger().warning(f'{connection.topic} not played: {error}')
+                    continue
+                qos = from_bag_qos(getattr(connection.ext, 'offered_qos_profiles', None),
+                                   msgtype, topic)
+                by_topic[topic] = _Output(topic, msgtype, node.create_publisher(
+                    msg_class, topic, qos), decompress, _is_latched(qos))
+            self.connections.append(connection)
+            self.outputs[connection.id] = by_topic[topic]
+        if not self.connections:
+            raise ValueError(f'{bag_path}: nothing to play (topics {", ".join(available)}; '
+                             f'excluded {", ".join(sorted(excluded)) or "none"})')
 
     def close(self):
         self.reader.close()
@@ -133,10 +175,14 @@ class BagPlayer:
         publishers = {t: p for t, p in publishers.items() if wanted is None or t in wanted}
         deadline = time.monotonic() + self.options.wait_for_subscribers_s
 
+        latched = {o.topic for o in self.outputs.values() if o.latched}
+
         def matched(topic, publisher):
             # Every subscriber discovery knows of must have matched this writer too: a
-            # reader still matching would miss the first messages.
-            needed = max(self.options.min_subscribers, self.node.count_subscribers(topic))
+            # reader still matching would miss the first messages. A latched topic
+            # (/tf_static) reaches later subscribers anyway: no minimum for it.
+            known = self.node.count_subscribers(topic)
+            needed = known if topic in latched else max(self.options.min_subscribers, known)
             return publisher.get_subscription_count() >= needed
 
         while True:
@@ -152,8 +198,9 @@ class BagPlayer:
     def _messages(self):
         """(output, bag stamp ns, payload bytes) from start_s on, in bag time order."""
         first = self.reader.start_time + int(self.options.start_s * 1e9)
-        for connection, stamp, data in self.reader.messages(connections=self.connections,
-                                                            start=first):
+        for connection, stamp, data in itertools.chain(
+                self._latched_before(first),
+                self.reader.messages(connections=self.connections, start=first)):
             output = self.outputs[connection.id]
             if output.decompress:
                 try:
@@ -163,6 +210,17 @@ class BagPlayer:
                         f'{connection.topic} at {stamp} ns skipped: {error}')
                     continue
             yield output, stamp, bytes(data)
+
+    def _latched_before(self, first):
+        """With --start: the last message before it of each latched topic (/tf_static),
+        played first at the start time, as a latching publisher would still hold it."""
+        latched = [c for c in self.connections if self.outputs[c.id].latched]
+        if first <= self.reader.start_time or not latched:
+            return []
+        last = {}
+        for connection, _, data in self.reader.messages(connections=latched, stop=first):
+            last[connection.id] = (connection, first, data)
+        return list(last.values())
 
     def _publish_clock(self, bag_ns):
         """Publish bag time; never backwards within a pass (a late wake-up overshoots)."""
@@ -281,6 +339,9 @@ def build_parser():
     parser.add_argument('--start', type=float, default=0.0, metavar='S',
                         help='skip the first S seconds of the bag')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', help='play only these')
+    parser.add_argument('--exclude', nargs='+', default=[], metavar='TOPIC',
+                        help='never play these (e.g. /vehicle/twist when the graph '
+                        'estimates its own ego motion)')
     parser.add_argument('--clock', action='store_true', help='publish /clock with bag time')
     parser.add_argument('--clock-hz', type=float, default=40.0, help='(default 40)')
     parser.add_argument('--decompress', action='store_true',
@@ -301,7 +362,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     options = PlayOptions(
         rate=args.rate, loop=args.loop, start_s=args.start, topics=args.topics,
-        clock=args.clock, clock_hz=args.clock_hz, decompress=args.decompress,
+        exclude=args.exclude, clock=args.clock, clock_hz=args.clock_hz, decompress=args.decompress,
         wait_for_subscribers_s=args.wait_for_subscribers, wait_topics=args.wait_topics,
         min_subscribers=args.min_subscribers, publish_log=args.publish_log)
     stop = threading.Event()

@@ -3,7 +3,11 @@
 Topics are found by discovery every --discovery-period seconds, so a topic may appear after
 the recorder started; --all records every topic (except /rosout and /parameter_events).
 Subscriptions take the QoS of the publishers found (best effort if any publisher is best
-effort, else reliable) with a deep queue, so nothing is dropped in the recorder. On
+effort, else reliable; transient local if all are, so latched /tf_static and /eba/request
+are recorded however early they were published) with a deep queue, so nothing is dropped
+in the recorder. The bag's offered_qos_profiles are the publishers' own QoS, read when the
+first message arrives (a topic may have had no publisher yet when it was subscribed).
+Any type whose interface package is installed is recorded (ros_types.ensure_type). On
 SIGINT/SIGTERM the bag is closed properly: MCAP summary and metadata.yaml are written and
 the folder is moved into place.
 """
@@ -15,21 +19,25 @@ import threading
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from safedrive_bag_tools.bagio import AtomicBagWriter, BagExistsError
 from safedrive_bag_tools.player import message_class
-from safedrive_common.bag_types import typestore
+from safedrive_bag_tools.ros_types import ensure_type
 
 IGNORED_WITH_ALL = ('/rosout', '/parameter_events')
 RECORD_DEPTH = 100
 
 
 def subscription_qos(publisher_profiles):
-    """A QoS that matches all publishers found: best effort if any of them is."""
+    """A QoS that matches all publishers found: best effort if any of them is; transient
+    local (to get what latched publishers hold) only if all of them are and reliable."""
     best_effort = any(p.reliability == ReliabilityPolicy.BEST_EFFORT
                       for p in publisher_profiles)
+    latched = not best_effort and bool(publisher_profiles) and all(
+        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publisher_profiles)
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
         reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
         else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.VOLATILE)
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+        else DurabilityPolicy.VOLATILE)
 
 
 class Recorder:
@@ -52,15 +60,11 @@ class Recorder:
             if topic in self.subscriptions or not self._wanted(topic):
                 continue
             msgtype = types[0]
-            if msgtype not in typestore().types:
-                self._warn_once(topic, f'{topic}: type {msgtype} unknown to the bag type '
-                                       'store; not recorded')
-                continue
             try:
+                ensure_type(msgtype)
                 msg_class = message_class(msgtype)
-            except (ImportError, AttributeError):
-                self._warn_once(topic, f'{topic}: no Python module for {msgtype}; '
-                                       'not recorded')
+            except (ImportError, LookupError, ValueError) as error:
+                self._warn_once(topic, f'{topic}: not recorded: {error}')
                 continue
             publishers = self.node.get_publishers_info_by_topic(topic)
             # A topic with only subscribers so far (the camera input of a graph waiting
@@ -73,7 +77,6 @@ class Recorder:
             if not publishers:
                 profiles = [QoSProfile(depth=RECORD_DEPTH,
                                        reliability=ReliabilityPolicy.BEST_EFFORT)]
-            self.bag.add_topic(topic, msgtype, profiles[0])
             self.subscriptions[topic] = self.node.create_subscription(
                 msg_class, topic, self._callback(topic, msgtype),
                 subscription_qos(profiles), raw=True)
@@ -92,9 +95,17 @@ class Recorder:
             self.log(f'[record] warning: {text}')
 
     def _callback(self, topic, msgtype):
+        added = []
+
         def write(data):
             stamp = self.node.get_clock().now().nanoseconds
             with self._lock:
+                if not added:
+                    # A message came, so a publisher exists: store what it offers.
+                    offered = [info.qos_profile
+                               for info in self.node.get_publishers_info_by_topic(topic)]
+                    self.bag.add_topic(topic, msgtype, offered or None)
+                    added.append(True)
                 self.bag.write(topic, msgtype, stamp, data)
         return write
 

@@ -63,7 +63,8 @@ def test_layout_is_rosbag2_with_one_mcap(lidar_bag):
     counts = {t['topic_metadata']['name']: t['message_count']
               for t in info['topics_with_message_count']}
     assert counts == {'/camera/image_raw': 10, '/camera/camera_info': 10,
-                      '/vehicle/twist': 10, '/vehicle/fix': 10, '/velodyne/points': 10}
+                      '/vehicle/twist': 10, '/vehicle/fix': 10, '/velodyne/points': 10,
+                      '/tf_static': 1}
     assert not list(lidar_bag.parent.glob('.*partial*')), 'staging folder left behind'
 
 
@@ -82,11 +83,12 @@ def test_images_equal_the_pngs_with_their_timestamps(lidar_bag, drive_0002):
 
 def test_camera_info_is_the_calibration(lidar_bag, drive_0002):
     calib = drive_0002.parent / 'calib_cam_to_cam.txt'
-    P = calib_values(calib, 'P_rect_02')
+    P = calib_values(calib, 'P_rect_02').reshape(3, 4)
+    monocular = np.column_stack([P[:, :3], np.zeros(3)])   # Tx = Ty = 0: offset in TF
     for _, info in read_bag(lidar_bag)['/camera/camera_info']:
-        assert np.array_equal(info.p, P)
-        assert np.array_equal(info.r, calib_values(calib, 'R_rect_00'))
-        assert np.array_equal(info.k, P.reshape(3, 4)[:, :3].reshape(-1))
+        assert np.array_equal(info.p, monocular.reshape(-1))
+        assert np.array_equal(info.r, np.eye(3).reshape(-1))
+        assert np.array_equal(info.k, P[:, :3].reshape(-1))
         assert not np.any(info.d) and (info.width, info.height) == (1242, 375)
         assert info.header.frame_id == 'camera_optical_frame'
 
@@ -131,8 +133,11 @@ def test_mcap_reader_decodes_with_the_embedded_schemas(lidar_bag, drive_0002):
     png = cv2.imread(str(drive_0002 / 'image_02' / 'data' / '0000000000.png'))
     assert np.array_equal(np.frombuffer(bytes(first.data), np.uint8).reshape(375, 1242, 3),
                           png[..., ::-1])
-    P = calib_values(drive_0002.parent / 'calib_cam_to_cam.txt', 'P_rect_02')
-    assert np.array_equal(np.array(decoded['/camera/camera_info'][3].p), P)
+    P = calib_values(drive_0002.parent / 'calib_cam_to_cam.txt', 'P_rect_02').reshape(3, 4)
+    assert np.array_equal(np.array(decoded['/camera/camera_info'][3].p).reshape(3, 4)[:, :3],
+                          P[:, :3])
+    assert [t.child_frame_id for t in decoded['/tf_static'][0].transforms] == [
+        'camera_optical_frame', 'velodyne', 'imu', 'gps']
     vf = float((drive_0002 / 'oxts' / 'data' / '0000000005.txt').read_text().split()[8])
     assert decoded['/vehicle/twist'][5].twist.linear.x == vf
     assert len(decoded['/velodyne/points']) == 10

@@ -219,3 +219,40 @@ def test_unknown_topic_is_an_error_naming_the_bag_topics(bag_0002):
     with play(bag_0002, '--topics', '/nope') as player:
         assert player.process.wait(30) == 2
     assert 'no topic /nope' in player.output() and '/vehicle/twist' in player.output()
+
+
+def test_start_past_the_end_is_an_error(bag_0002):
+    with play(bag_0002, '--start', '30') as player:
+        assert player.process.wait(30) == 2
+    assert '--start 30 s is outside the bag, which lasts' in player.output()
+
+
+def test_excluded_topics_are_not_played_and_tf_static_is_latched(bag_0002, listener_factory):
+    """/tf_static replays transient local (as recorded): a subscriber that joins after it
+    was published still gets it, also when --start skipped the moment it was written."""
+    expected, types = bag_messages(bag_0002)
+    listener = listener_factory({'/vehicle/twist': types['/vehicle/twist']})
+    with play(bag_0002, '--exclude', '/vehicle/twist', '/camera/image_raw', '--start', '0.3',
+              '--rate', '0.25',
+              '--wait-for-subscribers', '0') as player:
+        time.sleep(0.5)
+        late = rclpy.Context()
+        late.init()
+        node = rclpy.create_node('late_tf_listener', context=late)
+        got = []
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        node.create_subscription(message_class('tf2_msgs/msg/TFMessage'), '/tf_static',
+                                 got.append, latched, raw=True)
+        executor = SingleThreadedExecutor(context=late)
+        executor.add_node(node)
+        deadline = time.monotonic() + 10
+        while not got and time.monotonic() < deadline and player.process.poll() is None:
+            executor.spin_once(timeout_sec=0.05)
+        executor.shutdown()
+        node.destroy_node()
+        late.try_shutdown()
+        assert player.process.wait(30) == 0, player.output()
+    assert got == [expected['/tf_static'][0][1]], player.output()
+    assert not listener.received['/vehicle/twist']
+    assert '/vehicle/twist' not in player.output() and '/camera/camera_info' in player.output()

@@ -1,5 +1,6 @@
 """safedrive-record in its own process, fed by the player API in this process."""
 import signal
+import time
 
 import pytest
 import rclpy
@@ -64,7 +65,8 @@ def test_record_all_then_read_back_equals_what_was_played(bag_0002, player_node,
            for t in info['topics_with_message_count']}
     # What discovery tells of the publishers (depth is not part of it, as in rosbag2).
     assert {q['reliability'] for q in qos.values()} == {'reliable'}
-    assert {q['durability'] for q in qos.values()} == {'volatile'}
+    assert {t: q['durability'] for t, q in qos.items()} == {
+        t: 'transient_local' if t == '/tf_static' else 'volatile' for t in played}
     assert not list(tmp_path.glob('.*')), 'staging folder left behind'
 
 
@@ -101,3 +103,32 @@ def test_all_but_excluded_topics(bag_0002, player_node, tmp_path):
     recorded, _ = bag_messages(out)
     assert '/camera/image_raw' in played and '/camera/image_raw' not in recorded
     assert recorded == {t: m for t, m in played.items() if t != '/camera/image_raw'}
+
+
+def test_offered_qos_is_the_publishers_even_when_it_came_after_the_subscription(
+        player_node, tmp_path):
+    """A topic seen first with only a subscriber (an input waiting for its player) is
+    recorded with the QoS its publisher offers later, not the recorder's own."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    player_node.create_subscription(String, '/late', lambda _: None, 10)
+    out = tmp_path / 'late'
+    with record(out, '/late', '--discovery-period', '0.2') as recorder:
+        recorder.wait_for_line('subscribed /late')
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        publisher = player_node.create_publisher(String, '/late', latched)
+        deadline = time.monotonic() + 20
+        while publisher.get_subscription_count() < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        for _ in range(5):   # the reader side may still be matching the first one
+            publisher.publish(String(data='hello'))
+            time.sleep(0.3)
+        assert stop(recorder, signal.SIGINT) == 0, recorder.output()
+    with Reader(out) as reader:
+        [connection] = reader.connections
+        assert [bytes(d) for _, _, d in reader.messages()] != []
+    [offered] = connection.ext.offered_qos_profiles
+    assert (offered.reliability.name, offered.durability.name) == (
+        'RELIABLE', 'TRANSIENT_LOCAL')
