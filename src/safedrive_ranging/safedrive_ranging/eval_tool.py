@@ -1,6 +1,12 @@
 """safedrive-eval-ranging: ranging error against ground truth, per distance band and class.
 
 Sources of frames and truth:
+- `--kitti-tracking FOLDER` (label_02/ + calib/, e.g. ../shared/kitti/tracking/training):
+  the label boxes of every frame ranged by the core, every labelled object counted; per
+  band 0-10 ... 40-50 m: RMSE, bias, share > 2 m off, lateral, sigma coverage, per class
+  family and status (tracking_eval.py); `--csv FILE` one row per object;
+- `--raw-drive DRIVE` (KITTI raw synced drive with velodyne_points): detector boxes against
+  the lidar truth (lidar_truth.py), the lead car frame by frame;
 - a KITTI object folder (image_2/, label_2/, calib/): truth from the label's 3D box;
 - a bag (MCAP) with camera/image_raw, camera/camera_info and safedrive_msgs
   GroundTruthObjectArray on /ground_truth/objects (e.g. from kitti2bag with tracklets).
@@ -20,7 +26,8 @@ import numpy as np
 from safedrive_ranging import evaluation
 from safedrive_ranging.camera_model import CameraModel
 from safedrive_ranging.ranging import range_boxes, STATUS_NAMES, STATUS_OK
-from safedrive_ranging.settings import from_values, load_params_file, PARAMS_FILE
+from safedrive_ranging.settings import (DEFAULTS, from_values, load_params_file,
+                                        PARAMS_FILE)
 
 
 def kitti_object_frames(folder):
@@ -152,8 +159,68 @@ def evaluate_frame(name, camera, boxes, classes, truths, dont_care, config, coun
     return records
 
 
+def run_tracking(args, values):
+    from safedrive_common.kitti import tracking_sequences
+    from safedrive_ranging import tracking_eval
+    from safedrive_ranging.pitch import HorizonEstimator
+
+    mount, config = from_values(values)
+    estimate_pitch = bool(values.get('estimate_pitch', DEFAULTS['estimate_pitch']))
+    if args.no_pitch:
+        estimate_pitch = False
+    tau = float(values.get('pitch_correlation_s', DEFAULTS['pitch_correlation_s']))
+    sequences = tracking_sequences(args.kitti_tracking, args.sequences)
+    parts = []
+    for sequence in sequences:
+        estimator = HorizonEstimator(config, tau, enabled=estimate_pitch)
+
+        def ranger(camera, boxes, classes, estimator=estimator):
+            return estimator.range_frame(camera, boxes, classes)[0]
+        parts.append(tracking_eval.range_sequence(sequence, mount, config,
+                                                  args.image_size, ranger))
+    columns = tracking_eval.concatenate(parts)
+    title = (f'safedrive-eval-ranging: label boxes of {Path(args.kitti_tracking).name} '
+             f'sequences {" ".join(s.name for s in sequences)}, method={config.method}, '
+             f'pitch={"estimated" if estimate_pitch else "calibrated"}')
+    text = tracking_eval.format_tables(columns, title)
+    print(text, flush=True)
+    if args.csv:
+        tracking_eval.write_csv(columns, args.csv)
+        print(f'wrote {args.csv} ({len(columns["frame"])} rows)')
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / 'ranging_tracking.txt').write_text(text + '\n')
+        tracking_eval.plot(columns, out / 'ranging_tracking.png', title)
+        print(f'wrote {out}/ranging_tracking.txt and .png')
+    return 0
+
+
+def run_raw_drive(args, values):
+    from safedrive_ranging import raw_drive_eval
+
+    mount, config = from_values(values)
+    estimate_pitch = bool(values.get('estimate_pitch', DEFAULTS['estimate_pitch'])) \
+        and not args.no_pitch
+    tau = float(values.get('pitch_correlation_s', DEFAULTS['pitch_correlation_s']))
+    text, _ = raw_drive_eval.evaluate_drive(args.raw_drive, mount, config, estimate_pitch,
+                                            tau, args.cache)
+    print(text, flush=True)
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / f'ranging_{Path(args.raw_drive).name}.txt').write_text(text + '\n')
+    return 0
+
+
 def run(args):
     values = load_params_file(args.params)
+    if args.method:
+        values = {**values, 'method': args.method}
+    if args.kitti_tracking:
+        return run_tracking(args, values)
+    if args.raw_drive:
+        return run_raw_drive(args, values)
     if args.method:
         values = {**values, 'method': args.method}
     mount, config = from_values(values)
@@ -227,6 +294,20 @@ def parse_args(argv=None):
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument('--kitti', help='KITTI object folder with image_2, label_2, calib')
     source.add_argument('--bag', help='bag (MCAP folder or file) with ground-truth objects')
+    source.add_argument('--kitti-tracking', metavar='FOLDER',
+                        help='KITTI tracking folder with label_02/ and calib/ (label boxes)')
+    source.add_argument('--raw-drive', metavar='DRIVE',
+                        help='KITTI raw drive folder (image_02, velodyne_points): detector '
+                        'boxes against the lidar')
+    parser.add_argument('--sequences', nargs='+', metavar='SEQ',
+                        help='--kitti-tracking: only these sequences (e.g. 0001 0003)')
+    parser.add_argument('--csv', help='--kitti-tracking: one row per labelled object')
+    parser.add_argument('--image-size', type=input_size, metavar='WxH',
+                        help='--kitti-tracking: image size (default: from the calibration)')
+    parser.add_argument('--no-pitch', action='store_true',
+                        help='calibrated pitch instead of the per-frame estimate')
+    parser.add_argument('--cache', default=None,
+                        help='--raw-drive: folder caching the detections (JSON)')
     parser.add_argument('--boxes', choices=('labels', 'detector'), default='detector',
                         help="range the truth boxes (oracle) or the detector's boxes")
     parser.add_argument('--detector-input', type=input_size, metavar='WxH',
@@ -250,7 +331,7 @@ def main(argv=None):
     args = parse_args(argv)
     try:
         return run(args)
-    except (FileNotFoundError, ValueError) as error:
+    except (FileNotFoundError, ValueError) as error:  # KittiFormatError is a ValueError
         print(f'safedrive-eval-ranging: {error}', file=sys.stderr)
         return 2
 

@@ -1,22 +1,36 @@
 """Ranging of detection boxes: where on the road, relative to the front bumper, is each object.
 
-Two cues for the camera depth d of an object's road contact (the box's bottom edge):
-- road plane (the paper): the bottom edge's viewing ray meets the flat road at d_road.
-  Wrong where the road is not flat or the car pitches: a road point dh above the assumed
-  plane moves d_road by d * dh / camera_height, and dh grows with distance (grade).
-- object height: a class of known typical height H spans h_px = fy * H / d pixels, so
-  d_height = fy * H / h_px. Its error is the spread of heights within the class (~9 % for
-  cars), the same fraction at every distance.
-method 'fused' combines both by inverse variance (road cue wins near, height cue far);
-method 'road_plane' is the paper's estimate alone.
+Every box gives up to four estimates ("cues") of the camera depth d of its near face
+(distance along the optical axis), each with a 1-sigma error in log-depth:
+- road contact (the paper): the bottom edge's viewing ray meets the flat road. Its error is
+  the row error of the contact (box edge, road bumps) plus the horizon's (pitch, grade),
+  both times d / (fy h): it grows with distance. The horizon may be given per frame
+  (pitch.py estimates it from the frame's objects).
+- height: d = fy H / h_px against the class's effective height H (priors.py): the spread of
+  heights in the class, the same fraction at every distance.
+- width: d = fx W(t) / w_px, W(t) the class's effective width at the box's bearing t (the
+  visible side widens off-axis boxes). Only for boxes cut off at the bottom (no height
+  cue), never for boxes truncated at a side.
+- top: only for a box whose bottom is cut off and whose class is taller than the camera:
+  the top row's ray meets the height H.
+Fusion is an inverse-variance mean in log-depth with Cauchy re-weighting, so a cue that
+disagrees with the others beyond its spread loses its weight; the reported sigma grows
+with the disagreement that remains. A vehicle box is also tried with the other vehicle
+priors (Car/Van/Truck), at a penalty: a van called "Truck" takes the Van prior when its
+cues agree only under it.
+
+Cut off at the bottom: the road contact below the lowest visible road row (the image's
+last row; detectors leave a margin above it, `cut_off_margin_px`, measured on real boxes),
+so the road cue is only an upper bound; the distance comes from the size cues, capped by
+that bound, never the bound itself.
 
 Lateral: the box's outer edge (the one farther from the camera's line of sight) is the
 corner of the object's near face; its inner edge may instead be the far end of the visible
 side. The near face's centre is therefore taken half a face width inside the outer edge,
 the width being the measured one or the class's typical width, whichever is smaller. A box
 that straddles the line of sight shows no side: its centre is the bottom edge's midpoint.
-This assumes the near face squarely faces us (traffic along the road); a crossing object
-seen from its side is off by up to half its visible length.
+A box truncated at the image side has lost its outer edge: half the class width outside
+its inner edge.
 
 All functions are vectorised over the boxes of one frame.
 """
@@ -25,61 +39,70 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from safedrive_msgs.msg import RangedObject
+from safedrive_ranging.priors import CLASS_PRIORS, ClassPrior, GENERIC_PRIOR  # noqa: F401
 
 STATUS_OK = RangedObject.STATUS_OK
 STATUS_ABOVE_HORIZON = RangedObject.STATUS_ABOVE_HORIZON
 STATUS_CUT_OFF_BOTTOM = RangedObject.STATUS_CUT_OFF_BOTTOM
 STATUS_BEYOND_MAX_RANGE = RangedObject.STATUS_BEYOND_MAX_RANGE
 STATUS_INVALID_BOX = RangedObject.STATUS_INVALID_BOX
+STATUS_TRUNCATED_SIDE = RangedObject.STATUS_TRUNCATED_SIDE
 STATUS_NAMES = {STATUS_OK: 'ok', STATUS_ABOVE_HORIZON: 'above_horizon',
                 STATUS_CUT_OFF_BOTTOM: 'cut_off_bottom',
-                STATUS_BEYOND_MAX_RANGE: 'beyond_max_range', STATUS_INVALID_BOX: 'invalid_box'}
+                STATUS_BEYOND_MAX_RANGE: 'beyond_max_range', STATUS_INVALID_BOX: 'invalid_box',
+                STATUS_TRUNCATED_SIDE: 'truncated_side'}
+CUE_ROAD = RangedObject.CUE_ROAD_CONTACT
+CUE_HEIGHT = RangedObject.CUE_HEIGHT
+CUE_WIDTH = RangedObject.CUE_WIDTH
+CUE_TOP = RangedObject.CUE_TOP
+CUE_BITS = (CUE_ROAD, CUE_HEIGHT, CUE_WIDTH, CUE_TOP)
 
 METHODS = ('fused', 'road_plane')
-
-
-@dataclass(frozen=True)
-class ClassPrior:
-    """Typical size of one class (metres): mean height, its spread, mean width."""
-
-    height_m: float
-    height_std_m: float
-    width_m: float
-
-
-# Approximate means and spreads of the KITTI object training set (7481 frames), rounded;
-# general knowledge of the dataset, not fitted to the frames the evaluation uses.
-CLASS_PRIORS = {
-    'Car': ClassPrior(1.53, 0.14, 1.63),
-    'Van': ClassPrior(2.21, 0.32, 1.90),
-    'Truck': ClassPrior(3.25, 0.46, 2.59),
-    'Tram': ClassPrior(3.53, 0.17, 2.54),
-    'Pedestrian': ClassPrior(1.76, 0.11, 0.66),
-    'Person_sitting': ClassPrior(1.27, 0.14, 0.59),
-    'Cyclist': ClassPrior(1.74, 0.09, 0.60),
-    'Misc': ClassPrior(1.91, 0.52, 1.51),
-}
+VEHICLE_HYPOTHESES = ('Car', 'Van', 'Truck')
+# Invalid-box reasons, for the node's once-per-kind log line.
+INVALID_NOT_FINITE = 'not finite'
+INVALID_EMPTY = 'empty (x2 <= x1 or y2 <= y1)'
+INVALID_OUTSIDE = 'outside the image'
 
 
 @dataclass(frozen=True)
 class RangingConfig:
     method: str = 'fused'
     max_range_m: float = 80.0           # beyond: STATUS_BEYOND_MAX_RANGE
-    cut_off_margin_px: float = 2.0      # box edge this close to the image border is cut
-    road_height_std_m: float = 0.05     # road under an object vs the assumed plane, at 0 m
-    road_grade_std_rad: float = 0.02    # ... growing by this much per metre of distance
-    box_edge_std_px: float = 2.0        # pixel noise of one box edge
+    # A box bottom this close to the image's last row may hide its road contact: detector
+    # boxes of cars whose contact is below the image stop 3-10 px short of it (YOLOv4-tiny,
+    # drive 0052 against the lidar; README).
+    cut_off_margin_px: float = 12.0
+    side_margin_px: float = 2.0         # a box edge this close to a side/top is cut there
+    road_height_std_m: float = 0.05     # road under an object vs the plane, near
+    # Horizon (pitch + grade) uncertainty of one frame when it is not estimated: the
+    # frame-to-frame spread of the horizon on the even tracking sequences, 6 px = 8 mrad.
+    road_grade_std_rad: float = 0.008
+    # Contact row vs the frame's horizon: within-frame spread of the label boxes' rows on the
+    # even tracking sequences (std 6.9 px, MAD 3 px; heavy-tailed: bumps, occlusion).
+    row_std_px: float = 8.0
+    box_edge_std_px: float = 2.0        # pixel noise of one box edge (size cues)
+    robust_scale: float = 2.5           # Cauchy scale of the cue re-weighting [sigma]
+    class_switch_penalty: float = 2.0   # chi^2 cost of trying another vehicle prior
+    # Calibration of the reported sigma (fitted on the even tracking sequences): a factor
+    # on the cues' sigma, and a floor on longitudinal and lateral.
+    sigma_scale: float = 0.8
+    longitudinal_std_floor_m: float = 0.15
+    lateral_std_floor_m: float = 0.15
+    outside_tolerance: float = 1.0      # box edge beyond the image by this share of it
     class_priors: dict = field(default_factory=lambda: dict(CLASS_PRIORS))
 
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f'method {self.method!r}; expected one of {METHODS}')
         for name in ('max_range_m', 'road_height_std_m', 'road_grade_std_rad',
-                     'box_edge_std_px'):
+                     'box_edge_std_px', 'row_std_px', 'robust_scale', 'sigma_scale'):
             if not getattr(self, name) > 0:
                 raise ValueError(f'{name} = {getattr(self, name)}; expected > 0')
-        if not self.cut_off_margin_px >= 0:
-            raise ValueError(f'cut_off_margin_px = {self.cut_off_margin_px}; expected >= 0')
+        for name in ('cut_off_margin_px', 'side_margin_px', 'class_switch_penalty',
+                     'longitudinal_std_floor_m', 'lateral_std_floor_m', 'outside_tolerance'):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f'{name} = {getattr(self, name)}; expected >= 0')
 
 
 @dataclass
@@ -93,91 +116,298 @@ class RangingResult:
     right_ground_m: np.ndarray  # (N, 2) vehicle (x, y) of the bottom-right box corner
     depth_m: np.ndarray         # camera depth used
     road_depth_m: np.ndarray    # road-plane cue (NaN: no ground hit)
-    height_depth_m: np.ndarray  # object-height cue (NaN: unknown class or cut box)
+    height_depth_m: np.ndarray  # object-height cue (NaN: cut box)
+    longitudinal_std_m: np.ndarray = None  # 1 sigma
+    lateral_std_m: np.ndarray = None
+    width_m: np.ndarray = None             # object width at its range (or the prior)
+    cues_used: np.ndarray = None           # uint8 CUE_* bits
+    class_used: list = None                # prior used per box (a vehicle may switch)
+    unknown_classes: tuple = ()            # class names that had no prior
+    invalid_reasons: tuple = ()            # why boxes were invalid (distinct)
+
+    def __post_init__(self):
+        n = len(self.status)
+        for name in ('longitudinal_std_m', 'lateral_std_m', 'width_m'):
+            if getattr(self, name) is None:
+                setattr(self, name, np.full(n, np.nan))
+        if self.cues_used is None:
+            self.cues_used = np.zeros(n, np.uint8)
 
     def __len__(self):
         return len(self.status)
 
 
-def range_boxes(camera, boxes, class_names, config=RangingConfig()):
+def range_boxes(camera, boxes, class_names, config=RangingConfig(), horizon_offset_px=None,
+                horizon_std_px=None):
     """Range (N, 4) boxes (x1, y1, x2, y2 pixels) of classes `class_names` (KITTI names).
 
     `camera` is a camera_model.CameraModel; its image_size, when known, is used to flag
-    boxes cut off by the image border.
+    boxes cut off by the image border. `horizon_offset_px` (scalar or (N,)): how many rows
+    lower than calibrated the road's horizon is in this frame (camera pitched up), with
+    1-sigma `horizon_std_px`; by default 0 and fy * road_grade_std_rad.
     """
     boxes = np.asarray(boxes, float).reshape(-1, 4)
     n = len(boxes)
-    x1, y1, x2, y2 = boxes.T
+    if len(class_names) != n:
+        raise ValueError(f'{len(class_names)} class names for {n} boxes')
+    geometry = _box_geometry(camera, boxes, config)
+    x1, y1, x2, y2 = geometry['clipped'].T
     status = np.full(n, STATUS_OK, dtype=np.uint8)
-    valid = np.all(np.isfinite(boxes), axis=1) & (x2 > x1) & (y2 > y1)
+    valid = geometry['valid']
     status[~valid] = STATUS_INVALID_BOX
-    safe = np.where(valid[:, None], boxes, 0.0)  # keeps NaN out of the arithmetic
-    x1, y1, x2, y2 = safe.T
-    bottom_mid = np.column_stack([(x1 + x2) / 2, y2])
 
+    offset = np.zeros(n) if horizon_offset_px is None else \
+        np.broadcast_to(np.asarray(horizon_offset_px, float), (n,)).copy()
+    offset_std = np.full(n, camera.focal_y * config.road_grade_std_rad) \
+        if horizon_std_px is None else np.broadcast_to(np.asarray(horizon_std_px, float), (n,))
+    bottom_mid = np.column_stack([(x1 + x2) / 2, y2 - offset])
     road_depth = camera.road_depth(bottom_mid)
     road_depth[~valid] = np.nan
-    status[valid & np.isnan(road_depth)] = STATUS_ABOVE_HORIZON
+    # d(ln d)/d(row): how a row error moves the road cue, here, for this camera.
+    with np.errstate(invalid='ignore', divide='ignore'):
+        per_row = np.abs(np.log(camera.road_depth(bottom_mid + [0.0, 1.0])) - np.log(road_depth))
+    road_row_std = np.hypot(config.row_std_px, offset_std)
+    road_s = np.hypot(per_row * road_row_std,
+                      config.road_height_std_m / camera.mount.camera_height_m)
 
-    cut_bottom = np.zeros(n, bool)
-    cut_top = np.zeros(n, bool)
-    if camera.image_size is not None:
-        cut_bottom = y2 >= camera.image_size[1] - 1 - config.cut_off_margin_px
-        cut_top = y1 <= config.cut_off_margin_px
-    status[(status == STATUS_OK) & cut_bottom] = STATUS_CUT_OFF_BOTTOM
+    cut = geometry['cut']
+    status[valid & np.isnan(road_depth) & ~cut['bottom']] = STATUS_ABOVE_HORIZON
+    status[(status == STATUS_OK) & cut['bottom']] = STATUS_CUT_OFF_BOTTOM
+    side = cut['left'] | cut['right']
+    status[(status == STATUS_OK) & side] = STATUS_TRUNCATED_SIDE
 
-    priors = [config.class_priors.get(name) for name in class_names]
-    if len(priors) != n:
-        raise ValueError(f'{len(priors)} class names for {n} boxes')
-    height_m = np.array([p.height_m if p else np.nan for p in priors])
-    height_std_m = np.array([p.height_std_m if p else np.nan for p in priors])
-    width_m = np.array([p.width_m if p else np.nan for p in priors])
+    known = np.array([name in config.class_priors for name in class_names], bool)
+    unknown = tuple(sorted({name for name, k in zip(class_names, known) if not k}))
+    priors = [config.class_priors.get(name, GENERIC_PRIOR) for name in class_names]
 
-    height_px = y2 - y1
-    with np.errstate(divide='ignore', invalid='ignore'):
-        height_depth = camera.focal_y * height_m / height_px
-    height_depth[~valid | cut_bottom | cut_top] = np.nan
+    road_cue = (np.log(road_depth), road_s)
+    road_cue[0][cut['bottom']] = np.nan  # only a bound there
+    if config.method == 'road_plane':
+        log_depth, log_std, cues = road_cue[0], road_cue[1], \
+            np.where(np.isfinite(road_cue[0]), CUE_ROAD, 0).astype(np.uint8)
+        class_used = list(class_names)
+        height_depth = np.full(n, np.nan)
+    else:
+        log_depth, log_std, cues, class_used, height_depth = _fuse_with_hypotheses(
+            camera, geometry, priors, class_names, known, road_cue, config)
 
-    depth = road_depth.copy()
-    if config.method == 'fused':
-        depth = _fuse(road_depth, height_depth, height_px, height_m, height_std_m,
-                      camera, config)
-    # A cut-off box: the road cue at the image border is all we know (an upper bound).
-    depth[cut_bottom] = road_depth[cut_bottom]
-    known = (status != STATUS_INVALID_BOX) & (status != STATUS_ABOVE_HORIZON)
-    depth[~known] = np.nan
+    # Cut off at the bottom: the contact is at or below the box bottom's road point.
+    bound = road_depth.copy()
+    bound[~cut['bottom']] = np.nan
+    depth = np.exp(log_depth)
+    capped = np.isfinite(bound) & (~np.isfinite(depth) | (depth > bound))
+    no_size = cut['bottom'] & ~np.isfinite(depth) & np.isfinite(bound)
+    nearest = camera.mount.camera_to_bumper_m + 0.5  # nothing ranged nearer than this
+    depth[capped] = bound[capped]
+    # With no size cue at all, the bound says only "between the bumper and the bound".
+    depth[no_size] = (bound[no_size] + nearest) / 2
+    log_std[no_size] = np.log(np.maximum(bound[no_size], nearest * 1.01) / nearest) / 3.5
+    log_std[capped & ~no_size] = np.maximum(log_std[capped & ~no_size], road_s[capped & ~no_size])
+    depth[cut['bottom']] = np.maximum(depth[cut['bottom']], nearest)
+    ranged = (status != STATUS_INVALID_BOX) & (status != STATUS_ABOVE_HORIZON)
+    depth[~ranged] = np.nan
 
     left = camera.ray_depth_to_vehicle(np.column_stack([x1, y2]), depth)[:, :2]
     right = camera.ray_depth_to_vehicle(np.column_stack([x2, y2]), depth)[:, :2]
-    lateral = near_face_lateral(left[:, 1], right[:, 1], width_m, camera.center_vehicle[1])
+    width_prior = np.array([p.width_m for p in _priors_of(class_used, config)])
+    lateral = near_face_lateral(left[:, 1], right[:, 1], width_prior, camera.center_vehicle[1])
+    lateral = np.where(cut['left'] & ~cut['right'], right[:, 1] + width_prior / 2, lateral)
+    lateral = np.where(cut['right'] & ~cut['left'], left[:, 1] - width_prior / 2, lateral)
     longitudinal = (left[:, 0] + right[:, 0]) / 2
     status[(status == STATUS_OK) & (longitudinal > config.max_range_m)] = \
         STATUS_BEYOND_MAX_RANGE
+
+    lon_std, lat_std = _sigmas(camera, geometry, depth, log_std, cut, width_prior, config)
+    with np.errstate(invalid='ignore'):
+        width = np.where(side, width_prior, (x2 - x1) * depth / camera.K[0, 0])
+    width[~ranged] = np.nan
+    cues[~ranged] = 0
     return RangingResult(status=status, longitudinal_m=longitudinal, lateral_m=lateral,
                          left_ground_m=left, right_ground_m=right, depth_m=depth,
-                         road_depth_m=road_depth, height_depth_m=height_depth)
+                         road_depth_m=road_depth, height_depth_m=height_depth,
+                         longitudinal_std_m=lon_std, lateral_std_m=lat_std, width_m=width,
+                         cues_used=cues, class_used=class_used, unknown_classes=unknown,
+                         invalid_reasons=geometry['reasons'])
 
 
-def _fuse(road_depth, height_depth, height_px, height_m, height_std_m, camera, config):
-    """Inverse-variance mean of the two depth cues; either alone where the other is NaN."""
-    h = camera.mount.camera_height_m
-    f = camera.focal_y
+def _priors_of(names, config):
+    return [config.class_priors.get(name, GENERIC_PRIOR) for name in names]
+
+
+def _box_geometry(camera, boxes, config):
+    """Validity, the box clipped to the image, and where it is cut by the image border."""
+    n = len(boxes)
+    finite = np.all(np.isfinite(boxes), axis=1)
+    safe = np.where(finite[:, None], boxes, 0.0)  # keeps NaN out of the arithmetic
+    x1, y1, x2, y2 = safe.T
+    nonempty = (x2 > x1) & (y2 > y1)
+    reasons = set()
+    if (~finite).any():
+        reasons.add(INVALID_NOT_FINITE)
+    if (finite & ~nonempty).any():
+        reasons.add(INVALID_EMPTY)
+    valid = finite & nonempty
+    no_cut = np.zeros(n, bool)
+    cut = {'bottom': no_cut.copy(), 'top': no_cut.copy(), 'left': no_cut.copy(),
+           'right': no_cut.copy()}
+    if camera.image_size is not None:
+        width, height = camera.image_size
+        last_x, last_y = width - 1.0, height - 1.0
+        tol_x, tol_y = config.outside_tolerance * width, config.outside_tolerance * height
+        # No overlap with the image, or an edge far beyond it: not a detection of anything
+        # this camera sees.
+        outside = valid & ((x2 <= 0) | (y2 <= 0) | (x1 >= last_x) | (y1 >= last_y)
+                           | (x1 < -tol_x) | (y1 < -tol_y) | (x2 > last_x + tol_x)
+                           | (y2 > last_y + tol_y))
+        if outside.any():
+            reasons.add(INVALID_OUTSIDE)
+        valid &= ~outside
+        x1, x2 = np.clip(x1, 0, last_x), np.clip(x2, 0, last_x)
+        y1, y2 = np.clip(y1, 0, last_y), np.clip(y2, 0, last_y)
+        cut['bottom'] = valid & (y2 >= last_y - config.cut_off_margin_px)
+        cut['top'] = valid & (y1 <= config.side_margin_px)
+        cut['left'] = valid & (x1 <= config.side_margin_px)
+        cut['right'] = valid & (x2 >= last_x - config.side_margin_px)
+    clipped = np.column_stack([x1, y1, x2, y2])
+    clipped[~valid] = 0.0
+    return {'valid': valid, 'clipped': clipped, 'cut': cut, 'reasons': tuple(sorted(reasons))}
+
+
+def _size_cues(camera, geometry, priors, config):
+    """(log-depth, log-sigma) of the height, width and top cues; NaN where not usable."""
+    x1, y1, x2, y2 = geometry['clipped'].T
+    cut, valid = geometry['cut'], geometry['valid']
     edge = config.box_edge_std_px
-    road_dh = np.hypot(config.road_height_std_m, road_depth * config.road_grade_std_rad)
-    # d = f h / (v - v_horizon): a height error dh moves d by d dh / h, a row error dv
-    # by d^2 dv / (f h).
-    road_var = (road_depth * road_dh / h) ** 2 + (road_depth ** 2 * edge / (f * h)) ** 2
+    h = np.array([p.height_m for p in priors])
+    h_std = np.array([p.height_std_m for p in priors])
+    height_px, width_px = y2 - y1, x2 - x1
     with np.errstate(divide='ignore', invalid='ignore'):
-        height_var = height_depth ** 2 * ((height_std_m / height_m) ** 2
-                                          + 2 * (edge / height_px) ** 2)
-    road_w = np.where(np.isfinite(road_depth), 1 / road_var, 0.0)
-    height_w = np.where(np.isfinite(height_depth), 1 / height_var, 0.0)
-    total = road_w + height_w
+        height_l = np.log(camera.focal_y * h / height_px)
+        height_s = np.hypot(h_std / h, np.sqrt(2) * edge / height_px)
+    height_l[~valid | cut['top'] | cut['bottom']] = np.nan
+
+    cx, fx = camera.K[0, 2], camera.K[0, 0]
+    straddles = (x1 - cx) * (x2 - cx) < 0
+    tan_bearing = np.where(straddles, 0.0,
+                           np.minimum(np.abs(x1 - cx), np.abs(x2 - cx)) / fx)
+    w = np.array([p.width_at(t) for p, t in zip(priors, tan_bearing)])
+    w_std = np.array([p.width_std_at(t) for p, t in zip(priors, tan_bearing)])
     with np.errstate(divide='ignore', invalid='ignore'):
-        fused = (road_w * np.nan_to_num(road_depth) + height_w * np.nan_to_num(height_depth)) \
-            / total
-    fused[total == 0] = np.nan
-    return fused
+        width_l = np.log(fx * w / width_px)
+        width_s = np.hypot(w_std / w, np.sqrt(2) * edge / width_px)
+    # The width only where the box has no height cue (bottom cut off): a box's width holds
+    # a side of unknown length (cars at an angle, turning, parked across), a heavy tail that
+    # made the fused estimate worse than the height cue alone on the even tracking
+    # sequences (30-40 m: RMSE 4.9 m against 3.4 m).
+    width_l[~valid | cut['left'] | cut['right'] | ~cut['bottom']] = np.nan
+
+    # Top: the top row's ray reaches the object's height (only for bottom-cut boxes of
+    # classes taller than the camera; a lower roof's box top is its far edge).
+    z0 = camera.center_vehicle[2]
+    top_px = np.column_stack([(x1 + x2) / 2, y1])
+    rays = np.column_stack([top_px, np.ones(len(top_px))]) @ camera.K_inv.T
+    dz = rays @ camera.R_ref_from_vehicle[:, 2]
+    dz_per_row = camera.K_inv[1, 1] * camera.R_ref_from_vehicle[1, 2]
+    with np.errstate(divide='ignore', invalid='ignore'):
+        top_d = (h - z0) / dz
+        top_l = np.log(top_d)
+        top_s = np.hypot(h_std / np.abs(h - z0), np.abs(dz_per_row / dz) * edge)
+    usable = valid & cut['bottom'] & ~cut['top'] & (h - z0 > 0.3) & (top_d > 0)
+    top_l[~usable] = np.nan
+    return (height_l, height_s), (width_l, width_s), (top_l, top_s)
+
+
+def _fuse_with_hypotheses(camera, geometry, priors, class_names, known, road_cue, config):
+    """Robust fusion under the box's own class prior and, for vehicles, the others."""
+    n = len(priors)
+    best = None
+    hypotheses = [None] + [name for name in VEHICLE_HYPOTHESES]
+    for hypothesis in hypotheses:
+        if hypothesis is None:
+            trial, penalty = priors, np.zeros(n)
+        else:
+            switch = np.array([known[i] and class_names[i] in VEHICLE_HYPOTHESES
+                               and class_names[i] != hypothesis for i in range(n)])
+            if not switch.any():
+                continue
+            trial = [config.class_priors.get(hypothesis, priors[i]) if switch[i] else priors[i]
+                     for i in range(n)]
+            penalty = np.where(switch, config.class_switch_penalty, np.inf)
+        height, width, top = _size_cues(camera, geometry, trial, config)
+        cues = np.column_stack([road_cue[0], height[0], width[0], top[0]])
+        sigmas = np.column_stack([road_cue[1], height[1], width[1], top[1]])
+        log_depth, log_std, chi2, used = robust_fuse(cues, sigmas, config.robust_scale)
+        cost = chi2 + penalty
+        if best is None:
+            best = {'cost': cost, 'log_depth': log_depth, 'log_std': log_std, 'used': used,
+                    'height': np.exp(height[0]), 'class': list(class_names)}
+            continue
+        better = cost < best['cost']
+        for key, value in (('cost', cost), ('log_depth', log_depth), ('log_std', log_std),
+                           ('used', used), ('height', np.exp(height[0]))):
+            best[key] = np.where(better if value.ndim == 1 else better[:, None],
+                                 value, best[key])
+        best['class'] = [hypothesis if b else c for b, c in zip(better, best['class'])]
+    bits = np.zeros(n, np.uint8)
+    for k, bit in enumerate(CUE_BITS):
+        bits[best['used'][:, k]] |= bit
+    return best['log_depth'], best['log_std'], bits, best['class'], best['height']
+
+
+def robust_fuse(cues, sigmas, scale=2.5, iterations=6):
+    """Robust inverse-variance mean of (N, K) cues (NaN = absent) with sigmas.
+
+    Returns (mean, sigma, chi2, used): a Cauchy weight 1 / (1 + (r / scale)^2) on each cue's
+    normalised residual r; sigma from the weighted information, inflated by the
+    disagreement left (reduced chi^2 when above 1); used: cues that kept at least a third of
+    their weight.
+    """
+    present = np.isfinite(cues) & np.isfinite(sigmas) & (sigmas > 0)
+    values = np.where(present, cues, 0.0)
+    info = np.where(present, 1.0 / np.where(present, sigmas, 1.0) ** 2, 0.0)
+    robust = present.astype(float)
+    mean = np.full(len(cues), np.nan)
+    for _ in range(iterations):
+        w = info * robust
+        total = w.sum(axis=1)
+        with np.errstate(invalid='ignore', divide='ignore'):
+            mean = (w * values).sum(axis=1) / total
+            r = (values - mean[:, None]) * np.sqrt(info)
+        robust = np.where(present, 1.0 / (1.0 + (np.nan_to_num(r) / scale) ** 2), 0.0)
+    w = info * robust
+    total = w.sum(axis=1)
+    count = present.sum(axis=1)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        sigma = 1.0 / np.sqrt(total)
+        chi2 = (info * (values - mean[:, None]) ** 2 * present).sum(axis=1)
+        reduced = np.where(count > 1, (w * (values - mean[:, None]) ** 2).sum(axis=1)
+                           / np.maximum(total * sigma ** 2, 1e-12) / np.maximum(count - 1, 1),
+                           1.0)
+    sigma = sigma * np.sqrt(np.maximum(reduced, 1.0))
+    mean[count == 0] = np.nan
+    sigma[count == 0] = np.nan
+    # chi2 of the robust fit: Cauchy loss, so one wild cue costs little (log growth).
+    with np.errstate(invalid='ignore'):
+        r2 = info * (values - mean[:, None]) ** 2
+        chi2 = (np.where(present, scale ** 2 * np.log1p(r2 / scale ** 2), 0.0)).sum(axis=1)
+    used = present & (robust > 1 / 3)
+    return mean, sigma, chi2, used
+
+
+def _sigmas(camera, geometry, depth, log_std, cut, width_prior, config):
+    """1-sigma longitudinal and lateral errors from the depth's and the box's."""
+    x1, _, x2, y2 = geometry['clipped'].T
+    fx = camera.K[0, 0]
+    lon = np.hypot(depth * log_std * config.sigma_scale, config.longitudinal_std_floor_m)
+    cx = camera.K[0, 2]
+    tan_bearing = np.abs((x1 + x2) / 2 - cx) / fx
+    face = 0.25 * width_prior  # where on the near face the centre is: model error
+    face = np.where(cut['left'] | cut['right'], 0.5 * width_prior, face)
+    lat = np.sqrt((tan_bearing * lon) ** 2 + (depth * config.box_edge_std_px / fx) ** 2
+                  + face ** 2 + config.lateral_std_floor_m ** 2)
+    lon[~np.isfinite(depth)] = np.nan
+    lat[~np.isfinite(depth)] = np.nan
+    return lon, lat
 
 
 def near_face_lateral(left_y, right_y, width_m, camera_y):

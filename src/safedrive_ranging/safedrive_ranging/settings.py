@@ -30,17 +30,42 @@ PARAMETERS = (
     ('max_range_m', CONFIG.max_range_m,
      'objects farther than this get STATUS_BEYOND_MAX_RANGE [m]'),
     ('cut_off_margin_px', CONFIG.cut_off_margin_px,
-     'a box edge this close to the image border counts as cut off [px]'),
+     'a box bottom this close to the image bottom may hide its road contact: '
+     'STATUS_CUT_OFF_BOTTOM, ranged from its size [px] (detectors stop 3-10 px short)'),
+    ('side_margin_px', CONFIG.side_margin_px,
+     'a box edge this close to the image top or side is cut there [px]'),
     ('road_height_std_m', CONFIG.road_height_std_m,
      'fused: expected road height deviation under a near object [m]'),
     ('road_grade_std_rad', CONFIG.road_grade_std_rad,
-     'fused: expected road grade / pitch deviation [rad]; makes far road cues weak'),
+     'fused: horizon (pitch + grade) uncertainty of a frame when not estimated [rad]'),
+    ('row_std_px', CONFIG.row_std_px,
+     "fused: road contact row vs the frame's horizon (bumps, box edge) [px]"),
     ('box_edge_std_px', CONFIG.box_edge_std_px,
-     'fused: pixel noise of one box edge [px]'),
+     'fused: pixel noise of one box edge for the size cues [px]'),
+    ('robust_scale', CONFIG.robust_scale,
+     'fused: a cue this many sigmas off the others loses half its weight'),
+    ('class_switch_penalty', CONFIG.class_switch_penalty,
+     'fused: chi^2 cost of ranging a vehicle with another vehicle prior'),
+    ('sigma_scale', CONFIG.sigma_scale,
+     'factor on the cue-derived sigma (calibration, see README)'),
+    ('longitudinal_std_floor_m', CONFIG.longitudinal_std_floor_m,
+     'smallest reported longitudinal sigma [m]'),
+    ('lateral_std_floor_m', CONFIG.lateral_std_floor_m,
+     'smallest reported lateral sigma [m]'),
+    ('estimate_pitch', True,
+     'estimate the camera pitch in every frame from its objects (pitch.py); false: '
+     'the calibrated camera_pitch_rad'),
+    ('pitch_correlation_s', 1.0,
+     'how long a pitch estimate stays informative (smoothing time constant) [s]'),
+    ('frame_id', 'base_link', 'header.frame_id of ranged_objects (the vehicle frame)'),
 )
 DEFAULTS = {name: default for name, default, _ in PARAMETERS}
 PARAMS_FILE = Path(__file__).resolve().parents[1] / 'config' / 'params.yaml'
 NODE_NAME = 'ranging'
+CONFIG_FIELDS = ('method', 'max_range_m', 'cut_off_margin_px', 'side_margin_px',
+                 'road_height_std_m', 'road_grade_std_rad', 'row_std_px', 'box_edge_std_px',
+                 'robust_scale', 'class_switch_penalty', 'sigma_scale',
+                 'longitudinal_std_floor_m', 'lateral_std_floor_m')
 
 
 def from_values(values):
@@ -61,11 +86,7 @@ def from_values(values):
                         camera_to_bumper_m=v['camera_to_bumper_m'],
                         camera_lateral_offset_m=v['camera_lateral_offset_m'],
                         pitch_rad=v['camera_pitch_rad'], roll_rad=v['camera_roll_rad'])
-    config = RangingConfig(method=v['method'], max_range_m=v['max_range_m'],
-                           cut_off_margin_px=v['cut_off_margin_px'],
-                           road_height_std_m=v['road_height_std_m'],
-                           road_grade_std_rad=v['road_grade_std_rad'],
-                           box_edge_std_px=v['box_edge_std_px'])
+    config = RangingConfig(**{name: v[name] for name in CONFIG_FIELDS})
     return mount, config
 
 

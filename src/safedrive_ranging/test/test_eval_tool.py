@@ -9,6 +9,7 @@ from safedrive_common.bag_types import typestore
 from safedrive_common.kitti import read_raw_camera_calibration
 from safedrive_common.testing import venv_script
 from safedrive_ranging.evaluation import PAPER_LONGITUDINAL_RMSE_M
+from safedrive_ranging.priors import CLASS_PRIORS
 
 ROW = re.compile(r'^(\S+)\s+(<10 m|10-30 m|30-50 m|all <50 m)\s+(\d+)\s+(\S+)\s+(\S+)\s+(\S+)'
                  r'\s+(\S+)')
@@ -122,7 +123,8 @@ def test_bag_with_ground_truth_objects(kitti_dir, tmp_path, compressed):
         kitti_dir / 'raw' / '2011_09_26' / 'calib_cam_to_cam.txt')
     bag = tmp_path / 'truth_bag'
     # Road-aligned cars of the typical width: the oracle boxes range back exactly.
-    write_bag(bag, calibration, [(12.0, 0.5, 1.63), (25.0, -4.0, 1.63), (38.0, 6.0, 1.63)],
+    width = CLASS_PRIORS['Car'].width_m
+    write_bag(bag, calibration, [(12.0, 0.5, width), (25.0, -4.0, width), (38.0, 6.0, width)],
               compressed)
     text = run_tool('--bag', bag, '--boxes', 'labels', '--method', 'road_plane')
     n, lon_rmse, lon_bias, lat_rmse, lat_bias = table(text)['all', 'all <50 m']

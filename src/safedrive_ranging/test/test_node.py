@@ -68,22 +68,30 @@ def test_node_ranges_detections_once_it_has_a_valid_camera(ros_node, kitti_dir):
     msg.header.stamp.sec, msg.header.stamp.nanosec = 42, 7
     msg.header.frame_id = 'camera'
     msg.detections = [detection('Car', board), detection('Car', (np.nan, 200, 300, 250)),
-                      detection('Pedestrian', (500, 100, 520, 150))]
+                      detection('Pedestrian', (500, 100, 520, 150)),
+                      detection('Spaceship', board),
+                      detection('Car', (20000, 200, 20100, 260))]
 
     with ManagedProcess([NODE, '--ros-args', '-p', 'method:=road_plane']) as node:
         node.wait_for_line('ranging ready', timeout=60)
-        publish_until(detections_pub, msg, node, 'not publishing ranged_objects')
-        publish_until(info_pub, camera_info(np.zeros((3, 4))), node, 'rejected camera_info')
+        publish_until(detections_pub, msg, node, 'keeping the last')
+        publish_until(info_pub, camera_info(calibration.P_rect, 0, 0), node,
+                      'image size 0x0')
+        publish_until(info_pub, camera_info(np.zeros((3, 4))), node, 'focal lengths')
         detections_pub.publish(msg)
         time.sleep(1.0)
         assert received == [], 'published without a valid camera_info'
 
+        # The detections that came before the camera_info are ranged once it arrives,
+        # without any new detections message.
         publish_until(info_pub, camera_info(calibration.P_rect), node, 'camera_info received')
+        node.wait_for_line('arrived before the camera_info', timeout=10)
         deadline = time.monotonic() + 30
         while not received and time.monotonic() < deadline:
-            detections_pub.publish(msg)
-            time.sleep(0.2)
+            time.sleep(0.1)
         assert received, node.output()
+        node.wait_for_line("unknown class 'Spaceship'", timeout=10)
+        node.wait_for_line('invalid detection box (outside the image)', timeout=10)
         # A bad P after a good one is rejected; the good calibration stays in use.
         publish_until(info_pub, camera_info(np.full((3, 4), np.nan)), node,
                       'keeping the previous calibration')
@@ -97,15 +105,21 @@ def test_node_ranges_detections_once_it_has_a_valid_camera(ros_node, kitti_dir):
 
     out = received[-1]
     assert (out.header.stamp.sec, out.header.stamp.nanosec, out.header.frame_id) == \
-        (42, 7, 'camera')
+        (42, 7, 'base_link')
     assert [o.status for o in out.objects] == [
         RangedObject.STATUS_OK, RangedObject.STATUS_INVALID_BOX,
-        RangedObject.STATUS_ABOVE_HORIZON]
+        RangedObject.STATUS_ABOVE_HORIZON, RangedObject.STATUS_OK,
+        RangedObject.STATUS_INVALID_BOX]
+    assert out.objects[0].longitudinal_std_m > 0 and out.objects[0].lateral_std_m > 0
+    assert out.objects[0].cues_used == RangedObject.CUE_ROAD_CONTACT
+    assert out.objects[0].width_m == pytest.approx(1.63, abs=0.05)
+    assert out.pitch_source == RangedObjectArray.PITCH_CALIBRATED
     assert out.objects[0].longitudinal_m == pytest.approx(15.0, abs=0.01)
     assert out.objects[0].lateral_m == pytest.approx(0.3, abs=0.01)
     assert out.objects[0].left_ground_point.y > out.objects[0].right_ground_point.y
     assert out.objects[0].detection.class_name == 'Car'
-    assert all(math.isnan(o.longitudinal_m) for o in out.objects[1:])
+    assert all(math.isnan(o.longitudinal_m) for o in out.objects[1:3])
+    assert math.isnan(out.objects[4].lateral_m)
 
 
 @pytest.mark.parametrize('parameter, value', [

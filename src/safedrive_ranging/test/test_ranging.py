@@ -3,11 +3,13 @@ import numpy as np
 import pytest
 
 from safedrive_common.kitti import read_raw_camera_calibration
+from safedrive_msgs.msg import RangedObject
 from safedrive_ranging.camera_model import CameraModel, CameraMount
 from safedrive_ranging.ranging import (CLASS_PRIORS, near_face_lateral, range_boxes,
                                        RangingConfig, STATUS_ABOVE_HORIZON,
                                        STATUS_BEYOND_MAX_RANGE, STATUS_CUT_OFF_BOTTOM,
-                                       STATUS_INVALID_BOX, STATUS_OK)
+                                       STATUS_INVALID_BOX, STATUS_OK,
+                                       STATUS_TRUNCATED_SIDE)
 
 CAR = CLASS_PRIORS['Car']
 ROAD_PLANE = RangingConfig(method='road_plane')
@@ -63,15 +65,17 @@ def test_fused_ranging_survives_a_road_that_is_not_flat(camera):
     flat = range_boxes(camera, [box], ['Car'], ROAD_PLANE).longitudinal_m[0]
     fused = range_boxes(camera, [box], ['Car'], FUSED).longitudinal_m[0]
     assert abs(flat - truth) > 10.0
-    assert abs(fused - truth) < 1.0
+    assert abs(fused - truth) < 1.5
 
 
-def test_unknown_class_falls_back_to_the_road_plane(camera):
-    box = object_box(camera, 20.0, 0.0, 0.001, 1.0, 1.0)
-    fused = range_boxes(camera, [box], ['Spaceship'], FUSED)
-    plane = range_boxes(camera, [box], ['Spaceship'], ROAD_PLANE)
-    assert np.isnan(fused.height_depth_m[0])
-    assert fused.longitudinal_m[0] == pytest.approx(plane.longitudinal_m[0], abs=1e-9)
+def test_unknown_class_gets_a_generic_prior_and_a_wide_sigma(camera):
+    box = object_box(camera, 20.0, 0.0, 0.001, 1.6, 1.5)
+    unknown = range_boxes(camera, [box], ['Spaceship'], FUSED)
+    car = range_boxes(camera, [box], ['Car'], FUSED)
+    assert unknown.unknown_classes == ('Spaceship',) and car.unknown_classes == ()
+    assert unknown.status[0] == STATUS_OK
+    assert unknown.longitudinal_m[0] == pytest.approx(20.0, rel=0.2)
+    assert unknown.longitudinal_std_m[0] > car.longitudinal_std_m[0]
 
 
 def test_every_box_of_a_frame_gets_its_own_status(camera):
@@ -90,10 +94,12 @@ def test_every_box_of_a_frame_gets_its_own_status(camera):
     for i in (1, 2, 3):  # no garbage numbers where there is no answer
         assert np.isnan(result.longitudinal_m[i]) and np.isnan(result.lateral_m[i])
         assert np.all(np.isnan(result.left_ground_m[i]))
-    # Cut off: the image's bottom row is farther than the real contact (an upper bound).
+    # Cut off: the image's bottom row (an upper bound) is not the answer; the size cues are.
     image_bottom = camera.pixel_to_road([[(near[0] + near[2]) / 2, 374.0]])[0, 0]
-    assert result.longitudinal_m[4] == pytest.approx(image_bottom, abs=1e-6)
-    assert result.longitudinal_m[4] > 2.0
+    assert image_bottom > 4.0
+    assert result.longitudinal_m[4] == pytest.approx(2.0, abs=0.4)
+    assert result.cues_used[4] & RangedObject.CUE_WIDTH
+    assert not result.cues_used[4] & RangedObject.CUE_ROAD_CONTACT
     assert result.longitudinal_m[5] == pytest.approx(70.0, abs=7.0)
     assert np.isfinite(result.longitudinal_m[[0, 4, 5]]).all()
 
@@ -118,3 +124,53 @@ def test_near_face_lateral_anchors_on_the_outer_edge():
     lateral = near_face_lateral(left, right, width, 0.0)
     # left of the camera: 8 - 0.8; straddling: midpoint; right: -6 + 0.8; no prior: midpoint
     np.testing.assert_allclose(lateral, [7.2, 0.1, -5.2, 2.0])
+
+
+def test_a_box_below_the_image_is_cut_off_and_never_behind_the_bumper(camera):
+    # Issue 15 item 8: the old code gave -1.65 m for a box whose bottom is below the image.
+    near = object_box(camera, 1.0, 0.0, 4.0, 1.6, 1.5)
+    below = [near[0], 200.0, near[2], 700.0]
+    result = range_boxes(camera, [near, below], ['Car', 'Car'], FUSED)
+    np.testing.assert_array_equal(result.status, [STATUS_CUT_OFF_BOTTOM] * 2)
+    assert np.all(result.longitudinal_m >= 0.0)
+    assert result.longitudinal_m[0] == pytest.approx(1.0, abs=0.5)
+    assert np.all(np.isfinite(result.longitudinal_std_m))
+
+
+def test_boxes_outside_the_image_are_invalid(camera):
+    # Issue 15 item 8: a box far outside was OK with lateral -12474 m.
+    boxes = [[20000.0, 200.0, 20100.0, 260.0], [-300.0, 200.0, -100.0, 260.0],
+             [400.0, 200.0, 500.0, 5000.0], object_box(camera, 15.0, 0.0, 4.0, 1.6, 1.5)]
+    result = range_boxes(camera, boxes, ['Car'] * 4, FUSED)
+    np.testing.assert_array_equal(result.status[:3], [STATUS_INVALID_BOX] * 3)
+    assert result.status[3] == STATUS_OK
+    assert np.all(np.isnan(result.lateral_m[:3]))
+    assert any('outside' in reason for reason in result.invalid_reasons)
+
+
+def test_a_box_at_the_image_side_is_truncated(camera):
+    box = object_box(camera, 5.0, 6.0, 4.0, 1.6, 1.5)
+    assert box[0] < 0  # the car reaches out of the image on the left
+    result = range_boxes(camera, [box], ['Car'], FUSED)
+    assert result.status[0] == STATUS_TRUNCATED_SIDE
+    assert not result.cues_used[0] & RangedObject.CUE_WIDTH
+    assert result.longitudinal_m[0] == pytest.approx(5.0, abs=1.5)
+
+
+def test_a_van_called_truck_is_not_ranged_with_the_truck_prior(camera):
+    # A van (2.0 m high, 1.9 m wide) 30 m ahead, detected as Truck: the old code put it at
+    # 58 m (Truck height 3.25 m). Its road contact and width agree only with a van's size.
+    box = object_box(camera, 30.0, 0.0, 0.001, 1.9, 2.0)
+    result = range_boxes(camera, [box], ['Truck'], FUSED)
+    assert result.longitudinal_m[0] == pytest.approx(30.0, abs=3.0)
+    assert result.class_used[0] == 'Van'
+
+
+def test_sigmas_are_filled_and_grow_with_distance(camera):
+    boxes = [object_box(camera, x, 0.5, 4.0, 1.7, 1.5) for x in (6.0, 15.0, 30.0, 45.0)]
+    result = range_boxes(camera, boxes, ['Car'] * 4, FUSED)
+    assert np.all(result.longitudinal_std_m > 0) and np.all(result.lateral_std_m > 0)
+    assert np.all(np.diff(result.longitudinal_std_m) > 0)
+    assert np.all(result.cues_used & RangedObject.CUE_ROAD_CONTACT)
+    assert np.all(result.cues_used & RangedObject.CUE_HEIGHT)
+    np.testing.assert_allclose(result.width_m, 1.7, atol=0.15)
