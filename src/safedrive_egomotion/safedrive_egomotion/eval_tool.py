@@ -10,6 +10,7 @@ real images, not a validation.
 """
 import argparse
 from pathlib import Path
+import re
 import sys
 
 from safedrive_egomotion import evaluation
@@ -39,6 +40,8 @@ def main(argv=None):
                         help='the reference counts as stopped below this speed (default 0.2)')
     parser.add_argument('--out', default='out', help='folder for the table and the plot')
     args = parser.parse_args(argv)
+    import cv2
+    cv2.setNumThreads(1)   # CPU per frame as in the graph: one thread per node
     try:
         values = {k: v for k, v in load_params_file(args.params).items()
                   if k not in ('frame_id', 'use_detections', 'detections_max_age_s')}
@@ -61,9 +64,12 @@ def main(argv=None):
               '(detector excluded).']
     for e in evaluations:
         invalid = [r for r in e.results[1:] if not r.estimate.valid]
-        reasons = sorted({r.estimate.reason.split(':')[0] for r in invalid})
-        detail.append(f'{e.name}: {len(invalid)} invalid pair(s)'
-                      + (f' ({"; ".join(reasons)})' if reasons else ''))
+        kinds = {}
+        for r in invalid:   # one line per kind of reason, numbers left out
+            kind = re.sub(r'-?\d+(\.\d+)?', '#', r.estimate.reason.split(';')[0])
+            kinds[kind] = kinds.get(kind, 0) + 1
+        detail.append(f'{e.name}: {len(invalid)} invalid pair(s)' + ''.join(
+            f'; {count}x "{kind}"' for kind, count in sorted(kinds.items())))
     report = table + '\n\n' + '\n'.join(f'- {line}' for line in detail) + '\n'
     print(report)
     out = Path(args.out)

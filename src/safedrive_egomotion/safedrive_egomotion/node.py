@@ -171,6 +171,8 @@ class EgoMotionNode(Node):
 
 
 def main(args=None):
+    import cv2
+    cv2.setNumThreads(1)   # the graph shares few cores; OpenCV's pool would compete
     return run_node(EgoMotionNode, args=args)
 
 
