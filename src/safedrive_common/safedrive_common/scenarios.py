@@ -227,6 +227,9 @@ class BandErrors:
     share_over_threshold: tuple    # share of objects more than threshold_m off, per band
     lateral_rmse_m: tuple          # one per band
     threshold_m: float = 2.0
+    # RMSE of the first band's whole objects (neither cut off by the image bottom nor
+    # truncated at its sides); nan: not measured (the band's RMSE applies to all).
+    whole_near_rmse_m: float = math.nan
     source: str = ''               # the command and data that measured them
 
 
@@ -234,12 +237,15 @@ class BandErrors:
 # labelled object within 50 m, cut-off and truncated ones included) ranged by the ranging
 # core before issue 12's fixes: `safedrive-eval-ranging --boxes labels` as quoted in issue
 # 12 ("Today, on those sequences"). Lateral: the all-object RMSE (0.70 m) in every band.
+# Issue 12 also gives the 0-10 m band's whole objects: 0.5 m RMSE (cut-off and truncated
+# ones carry most of that band's error).
 # H1 (issue 12) reports the figures of the improved ranging: drop them in here.
 MEASURED_LABEL_BOX_ERRORS = BandErrors(
     edges_m=(0.0, 10.0, 20.0, 30.0, 40.0, 50.0),
     longitudinal_rmse_m=(1.58, 1.29, 2.26, 3.63, 4.81),
     share_over_threshold=(0.19, 0.09, 0.32, 0.53, 0.68),
     lateral_rmse_m=(0.70, 0.70, 0.70, 0.70, 0.70),
+    whole_near_rmse_m=0.5,
     source='safedrive-eval-ranging --boxes labels, KITTI tracking 0000-0010 (issue 12)')
 
 # KITTI camera: no road is visible nearer than about 4.3 m ahead of the bumper (the image's
@@ -307,6 +313,8 @@ class NoiseModel:
     band_tail_share: tuple = ()         # share of heavy-tail errors per band
     band_lateral_sigma_m: tuple = ()
     tail_scale: float = 3.0
+    # First band, objects beyond cut_off_m (whole): this Gaussian sigma instead; nan: none.
+    whole_near_sigma_m: float = math.nan
     source: str = ''                    # where the table comes from
     # Measurements carry the model's sigma (longitudinal_std_m, lateral_std_m), as a
     # ranging node with honest uncertainty reports it (measured(): on; default off: NaN).
@@ -320,7 +328,8 @@ class NoiseModel:
                    band_sigma_m=tuple(s for s, _ in fits),
                    band_tail_share=tuple(p for _, p in fits),
                    band_lateral_sigma_m=tuple(errors.lateral_rmse_m), tail_scale=tail_scale,
-                   source=errors.source, **kwargs)
+                   whole_near_sigma_m=errors.whole_near_rmse_m, source=errors.source,
+                   **kwargs)
 
     @classmethod
     def measured(cls, **kwargs):
@@ -373,7 +382,20 @@ class NoiseModel:
             + p * _normal_tail(threshold_m / (self.tail_scale * core))
         return float(self.longitudinal_std_m(distance_m)), share
 
+    def whole_near(self, distance_m):
+        """A whole object in the first band (beyond the near limit) with its own sigma."""
+        return self.banded and math.isfinite(self.whole_near_sigma_m) \
+            and self._band(distance_m) == 0 and distance_m >= self.cut_off_m
+
+    def object_std_m(self, distance_m):
+        """RMS longitudinal error of one object at this distance (whole near ones apart)."""
+        if self.whole_near(distance_m):
+            return self.whole_near_sigma_m
+        return float(self.longitudinal_std_m(distance_m))
+
     def draw_longitudinal_error_m(self, distance_m, rng):
+        if self.whole_near(distance_m):
+            return float(rng.normal(0.0, self.whole_near_sigma_m))
         sigma = self.longitudinal_core_std_m(distance_m)
         if self.banded and rng.random() < self.tail_share(distance_m):
             sigma = sigma * self.tail_scale
@@ -402,7 +424,7 @@ def measure_frame(frame, noise, rng):
             status = STATUS_CUT_OFF_BOTTOM      # size cues; the contact row is not seen
             if not noise.banded:                # the k * d^2 law: its old upper bound
                 longitudinal = noise.cut_off_m
-        std = (float(noise.longitudinal_std_m(distance)), float(noise.lateral_std_m(distance))) \
+        std = (noise.object_std_m(distance), float(noise.lateral_std_m(distance))) \
             if noise.report_std else (math.nan, math.nan)
         measurements.append(Measurement(
             class_name=truth.class_name, longitudinal_m=float(max(longitudinal, 0.0)),

@@ -19,20 +19,26 @@ danger:
     safe_distance_range_m: [5.0, 50.0]
     crossing_horizon_s: 3.0
     crossing_tolerance_s: 1.0
+    paper_inclusive_zone_edges: true
+    paper_round_danger: true
+    paper_max_longitudinal_m: 50.0
     use_tentative_tracks: false
-    ttc_levels_s: [2.6, 2.0, 1.5, 1.0]
+    ttc_levels_s: [3.0, 2.2, 1.6, 1.0]
     ttc_no_danger_s: 6.0
     warning_deceleration_levels_mps2: [3.4, 5.0, 6.5]
     deceleration_no_danger_mps2: 1.0
     eba_deceleration_mps2: 6.0
     brake_latency_s: 0.3
-    acceleration_window_s: 0.5
-    acceleration_noise_window_s: 2.0
-    acceleration_significance_sigma: 3.0
-    acceleration_noise_floor_mps2: 0.5
-    acceleration_max_range_m: 25.0
+    significance_sigma: 1.0
+    level_confidence_sigma: [0.0, 1.5, 1.75, 2.0]
+    acceleration_window_s: 1.0
+    acceleration_noise_floor_mps2: 0.2
     acceleration_limit_mps2: 10.0
-    max_velocity_std_mps: 2.0
+    ego_width_m: 1.82
+    unknown_class_width_m: 1.8
+    standstill_speed_mps: 0.5
+    close_pass_clearance_m: 1.5
+    max_velocity_std_mps: 3.0
     headway_warning_s: 1.0
     headway_min_speed_mps: 8.33
     crossing_min_lateral_speed_mps: 0.5
@@ -49,6 +55,19 @@ danger:
       Misc: 1.0
       Pedestrian: 1.5
       Cyclist: 1.5
+    class_width_m:
+      Car: 1.8
+      Van: 2.0
+      Truck: 2.5
+      Tram: 2.6
+      Misc: 1.0
+      Pedestrian: 0.6
+      Cyclist: 0.8
     max_ego_speed_age_s: 0.5
+    max_ego_speed_mps: 70.0
+    max_tracks_delay_s: 1.0
+    node_clock_check: 'auto'
+    replay_clock_offset_s: 86400.0
+    frame_id: 'base_link'
     tracks_timeout_s: 0.5
     fallback_ego_speed_mps: -1.0

@@ -7,6 +7,8 @@ dict; the node declares it as `vulnerability.<Class>` parameters.
 from dataclasses import dataclass, field, fields
 import math
 
+from safedrive_common.scenarios import HALF_WIDTH_M
+
 PROFILES = ('default', 'paper')
 
 PAPER = 'Starna & Guercio (paper)'
@@ -63,15 +65,25 @@ class DangerConfig:
         1.0, 'intersection criterion: abs(crossing time - ego arrival time) below this [s]',
         PAPER)
 
+    paper_inclusive_zone_edges: bool = _param(
+        True, 'paper: a zone includes its outer edge (abs(lateral) <= 2 m is the danger zone)',
+        "authors' code (the notebook)")
+    paper_round_danger: bool = _param(
+        True, 'paper: D is rounded to 0.1 before its level is chosen',
+        "authors' code (the notebook)")
+    paper_max_longitudinal_m: float = _param(
+        50.0, 'paper: objects farther ahead than this [m] are ignored',
+        "authors' code (their pipeline)")
+
     # Default profile only.
     use_tentative_tracks: bool = _param(
         False, 'default profile: also evaluate tracks the tracker has not confirmed yet '
         '(the paper profile evaluates every track, as the paper had no track states)',
         'this project')
     ttc_levels_s: list = _param(
-        [2.6, 2.0, 1.5, 1.0], 'default: time to collision [s] at which D reaches 7, 8, 9, '
-        '10 (levels 1, 2, 3, EBA); decreasing', 'NHTSA FCW test (warning at TTC >= 2.1 s) '
-        'plus 0.5 s for tracker lag')
+        [3.0, 2.2, 1.6, 1.0], 'default: time to impact [s] (at the confidence of the level) at '
+        'which D reaches 7, 8, 9, 10 (levels 1, 2, 3, EBA); decreasing', 'NHTSA FCW test '
+        '(warning at TTC >= 2.1 s) plus tracker lag; scenario suite (README)')
     ttc_no_danger_s: float = _param(
         6.0, 'default: time to collision [s] from which the time criterion gives D = 0',
         'this project')
@@ -87,26 +99,45 @@ class DangerConfig:
         'deceleration [m/s^2]', 'this project: below mu*g = 7.85 m/s^2 of the paper')
     brake_latency_s: float = _param(
         0.3, 'default: time [s] from an EBA request to full braking', 'this project')
+    significance_sigma: float = _param(
+        1.0, 'default: a closing speed or closing acceleration counts only when larger than '
+        'this many sigma of its own estimate (one-sided test)', 'this project: one-sided '
+        '84 %; 1.5 delayed the braking-lead warnings by up to 0.5 s in the suite')
+    level_confidence_sigma: list = _param(
+        [0.0, 1.5, 1.75, 2.0], 'default: levels 1, 2, 3 and EBA are given only when the '
+        'danger holds with this many sigma of every estimate against it (gap, closing '
+        'speed, acceleration, lateral position); non-decreasing', 'this project: one-sided '
+        '50, 93, 96, 97.7 %; scenario suite, measured noise (README)')
     acceleration_window_s: float = _param(
-        0.5, 'default: relative acceleration = slope of the tracked closing speed over '
-        'this window [s]', 'this project')
-    acceleration_noise_window_s: float = _param(
-        2.0, 'default: the own slope noise of the track is measured over this long a window '
-        'before the current one [s]', 'this project')
-    acceleration_significance_sigma: float = _param(
-        3.0, 'default: the closing acceleration counts only beyond this many times the '
-        'RMS of the earlier slopes of the track', 'this project')
+        1.0, 'default: closing acceleration = change of the tracked closing speed over this '
+        'window [s], its sigma from the velocity sigma of the track at both ends',
+        'this project')
     acceleration_noise_floor_mps2: float = _param(
-        0.5, 'default: lowest slope noise assumed [m/s^2]', 'this project')
-    acceleration_max_range_m: float = _param(
-        25.0, 'default: the closing acceleration is estimated only for tracks nearer than '
-        'this [m]; farther, ranging noise (0.001 d^2) hides a braking lead car (README)',
-        'this project: detectability of 6 m/s^2 within 0.6 s at 3 sigma')
+        0.2, 'default: lowest sigma assumed for the closing acceleration [m/s^2]',
+        'this project')
     acceleration_limit_mps2: float = _param(
         10.0, 'default: estimated relative acceleration is clamped to +-this [m/s^2]',
         'this project')
+    ego_width_m: float = _param(
+        1.82, 'default: width of the ego car [m] (in-path test)',
+        'VW Passat B6 (the KITTI car): 1.82 m')
+    class_width_m: dict = field(
+        default_factory=lambda: {cls: 2.0 * half for cls, half in HALF_WIDTH_M.items()},
+        metadata={'description': 'default: object width by class when the track has none '
+                  '[m] (in-path test)', 'source': 'typical widths of the class '
+                  '(safedrive_common.scenarios.HALF_WIDTH_M)'})
+    unknown_class_width_m: float = _param(
+        1.8, 'default: width of a class not in the width table [m]', 'a car')
+    standstill_speed_mps: float = _param(
+        0.5, 'default: at or below this ego speed [m/s] nothing is above level 1 (no EBA): '
+        'a standing car has nothing left to brake', 'this project (odometry noise at a '
+        'standstill: 0.2 m/s on KITTI 0052)')
+    close_pass_clearance_m: float = _param(
+        1.5, 'default: a pedestrian or cyclist passed with less lateral clearance [m] is a '
+        'level-1 warning (never more)', 'StVO 5(4) (Germany): 1.5 m when passing cyclists '
+        'and pedestrians in town')
     max_velocity_std_mps: float = _param(
-        2.0, 'default: a track whose longitudinal velocity is less certain than this '
+        3.0, 'default: a track whose longitudinal velocity is less certain than this '
         '(1-sigma) [m/s] gets no time or deceleration criterion yet (a new track)',
         'this project')
     headway_warning_s: float = _param(
@@ -142,6 +173,9 @@ class DangerConfig:
 
     def vulnerability_of(self, class_name):
         return float(self.vulnerability.get(class_name, self.unknown_class_vulnerability))
+
+    def class_width_of(self, class_name):
+        return float(self.class_width_m.get(class_name, self.unknown_class_width_m))
 
     @property
     def paper(self):
@@ -183,6 +217,13 @@ class DangerConfig:
                 'deceleration_no_danger_mps2', 'between 0 and the level-1 deceleration')
         require(self.eba_deceleration_mps2 > 0.0, 'eba_deceleration_mps2', '> 0')
         require(self.acceleration_window_s > 0.0, 'acceleration_window_s', '> 0')
+        sigma = self.level_confidence_sigma
+        require(len(sigma) == 4 and all(0.0 <= a <= b for a, b in zip(sigma, sigma[1:])),
+                'level_confidence_sigma', '4 non-decreasing values >= 0 (levels 1-3, EBA)')
+        require(self.ego_width_m > 0.0, 'ego_width_m', '> 0')
+        for name, value in self.class_width_m.items():
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f'parameter class_width_m.{name}={value!r}: expected > 0')
         require(self.max_velocity_std_mps > 0.0, 'max_velocity_std_mps', '> 0')
         require(isinstance(self.crossing_min_track_age_frames, int)
                 and self.crossing_min_track_age_frames >= 0, 'crossing_min_track_age_frames',
@@ -193,14 +234,28 @@ class DangerConfig:
         return self
 
 
+# Dict parameters: the node declares them as `<name>.<Class>`.
+DICT_PARAMETERS = ('vulnerability', 'class_width_m')
+
+
 # Parameters of the node around the core (input freshness), not of the evaluation.
 NODE_PARAMETERS = (
     ('max_ego_speed_age_s', 0.5, 'ego speed stamped farther than this from the tracks '
-     'stamp makes the output invalid [s] (data clock, see README)'),
+     'stamp is not used: the frame is evaluated without it [s] (data clock, see README)'),
+    ('max_ego_speed_mps', 70.0, 'ego speeds above this (or not finite) are rejected as '
+     'implausible [m/s] (252 km/h: above the top speed of a VW Passat B6)'),
+    ('max_tracks_delay_s', 1.0, 'tracks stamped more than this behind (or ahead of) the node '
+     'clock make the output invalid [s] (use_sim_time for replays; see README)'),
+    ('node_clock_check', 'auto', '"auto": judge tracks against the node clock unless the '
+     'two clocks are more than replay_clock_offset_s apart (a replay without use_sim_time: '
+     'noted in skipped_criteria); "strict": always; "off": never'),
+    ('replay_clock_offset_s', 86400.0, 'auto node_clock_check: data and node clock this far '
+     'apart [s] are taken as a replay without use_sim_time'),
+    ('frame_id', 'base_link', 'header.frame_id of danger (the frame of its positions)'),
     ('tracks_timeout_s', 0.5, 'no tracks for this long (steady clock) -> invalid danger '
      'published [s]'),
     ('fallback_ego_speed_mps', -1.0, 'TESTS ONLY: ego speed used when vehicle/twist is '
-     'missing or stale; < 0 disables (then such frames are invalid)'),
+     'missing or stale; < 0 disables (then such frames are evaluated without it)'),
 )
 
 
@@ -209,7 +264,7 @@ def parameter_fields():
     result = []
     defaults = DangerConfig()
     for spec in fields(DangerConfig):
-        if spec.name == 'vulnerability':
+        if spec.name in DICT_PARAMETERS:
             continue
         result.append((spec.name, getattr(defaults, spec.name), spec.metadata['description'],
                        spec.metadata['source']))
@@ -233,8 +288,10 @@ def params_yaml():
              '# Descriptions and sources: README.md.', 'danger:', '  ros__parameters:']
     lines += [f'    {name}: {_yaml_value(default)}' for name, default, _, _ in
               parameter_fields()]
-    lines.append('    vulnerability:')
-    lines += [f'      {cls}: {value}' for cls, value in DangerConfig().vulnerability.items()]
+    for name in DICT_PARAMETERS:
+        lines.append(f'    {name}:')
+        table = getattr(DangerConfig(), name)
+        lines += [f'      {cls}: {value}' for cls, value in table.items()]
     lines += [f'    {name}: {_yaml_value(default)}' for name, default, _ in NODE_PARAMETERS]
     return '\n'.join(lines) + '\n'
 

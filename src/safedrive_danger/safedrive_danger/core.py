@@ -4,6 +4,8 @@
     frame = evaluator.evaluate(stamp_s, ego_speed_mps, [TrackedObject(...), ...])
     frame.max_danger, frame.haptic_level, frame.max_danger_track_id, frame.objects
 
+`ego_speed_mps` None (or not finite): no usable ego speed. The frame is still evaluated
+with what relative motion allows, and frame.skipped_criteria names what was left out.
 Stateful (closing acceleration per track, level hysteresis): call reset() when the input
 jumps (stale inputs, stamps going backwards). Pure numpy, no rclpy.
 """
@@ -24,14 +26,15 @@ class FrameDanger:
     max_danger_track_id: int = 0                  # 0 when there is no object
     raw_level: int = 0                            # Table 3 level of max_danger
     haptic_level: int = 0                         # after hysteresis (default profile)
+    ego_speed_valid: bool = True
+    skipped_criteria: list = field(default_factory=list)   # "name: reason"
 
 
 class DangerEvaluator:
     def __init__(self, config):
         self.config = config
         self._acceleration = ClosingAcceleration(
-            config.acceleration_window_s, config.acceleration_noise_window_s,
-            config.acceleration_significance_sigma, config.acceleration_noise_floor_mps2,
+            config.acceleration_window_s, config.acceleration_noise_floor_mps2,
             config.acceleration_limit_mps2)
         self._hysteresis = LevelHysteresis(config.min_on_time_s, config.hysteresis_danger)
         self._last_stamp_s = None
@@ -45,17 +48,21 @@ class DangerEvaluator:
         if self._last_stamp_s is not None and stamp_s < self._last_stamp_s:
             self.reset()
         self._last_stamp_s = stamp_s
+        ego_valid = ego_speed_mps is not None and math.isfinite(ego_speed_mps)
         # Reversing or standing still: no forward motion (odometry noise can be negative).
-        ego_speed = max(ego_speed_mps, 0.0) if math.isfinite(ego_speed_mps) else 0.0
+        ego_speed = max(ego_speed_mps, 0.0) if ego_valid else None
         if self.config.paper:
             results = [paper.evaluate_object(obj, ego_speed, self.config) for obj in objects]
+            skipped = [] if ego_valid else list(paper.SKIPPED_WITHOUT_EGO_SPEED)
         else:
             accelerations = self._acceleration.update(
                 stamp_s, {obj.track_id: fcw.closing_sample(obj, self.config)
                           for obj in objects})
             results = [fcw.evaluate_object(obj, ego_speed, accelerations[obj.track_id],
                                            self.config) for obj in objects]
-        frame = FrameDanger(objects=results)
+            skipped = [] if ego_valid else list(fcw.SKIPPED_WITHOUT_EGO_SPEED)
+        frame = FrameDanger(objects=results, ego_speed_valid=ego_valid,
+                            skipped_criteria=skipped)
         if results and max(r.danger for r in results) > 0.0:
             worst = max(results, key=lambda r: r.danger)
             frame.max_danger, frame.max_danger_track_id = worst.danger, worst.track_id

@@ -1,18 +1,31 @@
-"""The default profile: forward-collision-warning criteria on the paper's D scale.
+"""The default profile: forward-collision-warning decisions that respect uncertainty.
 
-In the ego path (danger zone) D is the highest of
-- a time score: time to collision (constant closing speed, or constant closing
-  acceleration when the gap closes faster and faster) divided by the class vulnerability,
-  mapped through `ttc_levels_s` onto D = 7, 8, 9, 10;
+Per object the kinematics and their 1-sigma come from the track (covariance, or the std
+fields): gap x (near face), closing speed c = -vx, closing acceleration a (history.py,
+positive: the gap closes faster and faster), lateral position y and velocity vy.
+
+A closing speed or acceleration counts only when it is significant against its own
+sigma (one-sided, `significance_sigma`); a lateral velocity only beyond
+`crossing_significance_sigma`. Each level (1, 2, 3, EBA) has its own confidence k
+(`level_confidence_sigma`, EBA the strictest) and is given only when the danger holds at
+k sigma, i.e. with the conservative values x + k sigma_x, c - k sigma_c and
+max(a - k sigma_a, 0) (a one-sided test of each), and with the object in the ego's path
+at the predicted arrival: |y(t)| + k sigma_y(t) below the half widths of ego and object
+together (`ego_width_m`, the track's width or the class prior). The score at a level is the highest of
+- a time score: time to impact (with the lead's deceleration, and the lead stopping when
+  the ego speed is known) divided by the class vulnerability, through `ttc_levels_s`
+  onto D = 7, 8, 9, 10;
 - a warning score: the deceleration the ego needs when the driver brakes after
-  `reaction_time_s`, mapped through `warning_deceleration_levels_mps2` onto D = 7, 8, 9;
+  `reaction_time_s`, through `warning_deceleration_levels_mps2` onto D = 7, 8, 9;
 - an EBA score: 10 when braking after `brake_latency_s` needs `eba_deceleration_mps2`;
-- a headway score: 7 (level 1, never more) when following closer than `headway_warning_s`;
-- a proximity score (the paper's distance score), capped below level 1.
-Outside the path an object gets the same scores when the tracked lateral velocity predicts
-it is in the path when the ego arrives (the intersection criterion); otherwise only the
-capped proximity score: being near is not by itself a haptic warning.
+capped at the top of that level, and D is the highest over the levels. Besides: a headway
+score (7, level 1, following closer than `headway_warning_s`), a close-pass score (7,
+level 1: a pedestrian or cyclist passed closer than `close_pass_clearance_m`) and the
+paper's distance score capped below level 1. With the ego standing still nothing is above
+level 1 (there is nothing left to brake). Without an ego speed (None) the criteria that
+need it are skipped (`skipped_criteria`) and the rest use relative motion only.
 """
+from dataclasses import dataclass
 import math
 
 import numpy as np
@@ -21,42 +34,109 @@ from safedrive_danger.common import (cap, distance_score, ObjectDanger, zone_coe
                                      zone_of)
 from safedrive_danger.levels import (CRITERION_DISTANCE, CRITERION_INTERSECTION,
                                      CRITERION_NONE, CRITERION_TIME_TO_COLLISION,
-                                     haptic_level, ZONE_ATTENTION, ZONE_DANGER, ZONE_IGNORED)
+                                     haptic_level, ZONE_DANGER, ZONE_IGNORED)
+
+# Highest D of each level (Table 3: [7, 8) is level 1, ...): a level's score stays in it.
+LEVEL_TOPS = (8.0 - 1e-6, 9.0 - 1e-6, 10.0 - 1e-6, 10.0)
+LEVEL_1_DANGER = 7.0
+VULNERABLE_CLASSES = ('Pedestrian', 'Cyclist')
+
+# Names of the criteria a missing ego speed skips (Danger.skipped_criteria).
+SKIPPED_WITHOUT_EGO_SPEED = (
+    'headway: no ego speed (time gap = distance / ego speed)',
+    'standstill: no ego speed (a standing ego caps the level at 1)',
+    'lead_stop: no ego speed (a braking lead is assumed to go on braking)')
 
 
-def time_to_collision_s(gap_m, closing_mps, closing_accel_mps2=0.0):
+@dataclass
+class Kinematics:
+    """One object's relative motion with 1-sigma uncertainties (closing positive)."""
+
+    gap_m: float
+    gap_std_m: float
+    closing_mps: float
+    closing_std_mps: float
+    accel_mps2: float
+    accel_std_mps2: float
+    lateral_m: float
+    lateral_std_m: float
+    lateral_speed_mps: float       # used for the prediction (0 unless significant)
+    lateral_speed_std_mps: float
+    lateral_covariance: float      # cov(y, vy)
+    corridor_half_width_m: float   # ego half width + object half width
+
+    def lateral_at(self, t_s):
+        """(predicted lateral position, its 1-sigma) after t_s."""
+        variance = self.lateral_std_m ** 2 + 2.0 * t_s * self.lateral_covariance \
+            + (t_s * self.lateral_speed_std_mps) ** 2
+        return self.lateral_m + self.lateral_speed_mps * t_s, math.sqrt(max(variance, 0.0))
+
+    def clearance_at(self, t_s):
+        """Nominal gap between the sides of ego and object after t_s [m]; < 0 overlap."""
+        return abs(self.lateral_at(t_s)[0]) - self.corridor_half_width_m
+
+    def in_path(self, t_s, k):
+        """Is the object in the ego's path after t_s with k-sigma confidence?"""
+        lateral, sigma = self.lateral_at(t_s)
+        return abs(lateral) + k * sigma < self.corridor_half_width_m
+
+
+def time_to_impact_s(gap_m, closing_mps, accel_mps2=0.0, ego_speed_mps=None):
     """Time until the gap closes [s]; +inf if it never does.
 
-    A positive closing acceleration (the gap closes faster and faster, e.g. a braking lead
-    car) can only shorten the constant-speed TTC; a negative one is ignored, so noise in
-    the acceleration estimate never delays a warning.
+    A positive closing acceleration (a braking lead) shortens it; a negative one is
+    ignored, so an acceleration estimate never delays a warning. With the ego speed known
+    a braking lead stops (its speed ego - closing reaches 0) and closes no faster after.
     """
     if gap_m <= 0.0:
         return 0.0
-    constant_speed = gap_m / closing_mps if closing_mps > 0.0 else math.inf
-    a = closing_accel_mps2
+    a = max(accel_mps2, 0.0)
+    constant = gap_m / closing_mps if closing_mps > 0.0 else math.inf
     if a <= 0.0:
-        return constant_speed
-    # gap = v t + a t^2 / 2, positive root
-    accelerating = (-closing_mps + math.sqrt(closing_mps ** 2 + 2.0 * a * gap_m)) / a
-    return min(constant_speed, accelerating)
+        return constant
+    t = (-closing_mps + math.sqrt(closing_mps ** 2 + 2.0 * a * gap_m)) / a
+    if ego_speed_mps is None:
+        return t
+    lead_speed = ego_speed_mps - closing_mps
+    if lead_speed <= 0.0:
+        return constant          # the lead stands already: no more closing acceleration
+    stop_s = lead_speed / a
+    if t <= stop_s:
+        return t
+    gap_at_stop = gap_m - closing_mps * stop_s - 0.5 * a * stop_s ** 2
+    return stop_s + gap_at_stop / ego_speed_mps if ego_speed_mps > 0.0 else math.inf
 
 
-def required_deceleration_mps2(gap_m, closing_mps, closing_accel_mps2, delay_s):
-    """Ego deceleration that stops the gap closing if braking starts after `delay_s`.
+def required_deceleration_mps2(gap_m, closing_mps, accel_mps2, delay_s, ego_speed_mps=None):
+    """Ego deceleration that avoids the impact if braking starts after `delay_s`.
 
-    During the delay the gap keeps closing at the current speed and acceleration; after it
-    the ego must cancel the closing speed within the remaining gap and also match the
-    lead's deceleration: a = a_c + v_c^2 / (2 gap). +inf when the gap is gone before.
+    During the delay the gap keeps closing; after it the ego must cancel the closing speed
+    within the remaining gap and match the lead's deceleration (a + c^2 / (2 gap)), unless
+    the lead stops first (ego speed known): then the ego must stop behind where the lead
+    stops (v^2 / (2 (gap + u^2 / (2 a)))). +inf when the gap is gone before.
     """
-    a = max(closing_accel_mps2, 0.0)
-    closing_after = closing_mps + a * delay_s
-    gap_after = gap_m - closing_mps * delay_s - 0.5 * a * delay_s ** 2
-    if closing_after <= 0.0:
+    a = max(accel_mps2, 0.0)
+    lead_speed = math.inf if ego_speed_mps is None else ego_speed_mps - closing_mps
+    if lead_speed <= 0.0:
+        a = 0.0                       # the lead stands: its deceleration is over
+    braking_s = min(delay_s, lead_speed / a) if a > 0.0 else 0.0
+    closing = closing_mps + a * braking_s
+    gap = gap_m - closing_mps * braking_s - 0.5 * a * braking_s ** 2 \
+        - closing * (delay_s - braking_s)
+    if closing <= 0.0 and a <= 0.0:
         return 0.0
-    if gap_after <= 0.0:
+    if gap <= 0.0:
         return math.inf
-    return a + closing_after ** 2 / (2.0 * gap_after)
+    matching = a + max(closing, 0.0) ** 2 / (2.0 * gap)
+    if a <= 0.0 or ego_speed_mps is None:
+        return matching
+    lead_after = ego_speed_mps - closing
+    if lead_after <= 0.0:
+        return closing ** 2 / (2.0 * gap)      # the lead stood still by the end of the delay
+    match_s = 2.0 * gap / closing if closing > 0.0 else math.inf
+    if match_s <= lead_after / a:
+        return matching                         # speeds match before the lead stops
+    return ego_speed_mps ** 2 / (2.0 * (gap + lead_after ** 2 / (2.0 * a)))
 
 
 def time_score(ttc_s, config):
@@ -66,23 +146,16 @@ def time_score(ttc_s, config):
                            [10.0, 9.0, 8.0, 7.0, 0.0])) if math.isfinite(ttc_s) else 0.0
 
 
-def deceleration_score(gap_m, closing_mps, closing_accel_mps2, config):
+def deceleration_score(gap_m, closing_mps, accel_mps2, ego_speed_mps, config):
     """max(warning score from the driver's required deceleration, EBA score)."""
-    driver = required_deceleration_mps2(gap_m, closing_mps, closing_accel_mps2,
-                                        config.reaction_time_s)
+    driver = required_deceleration_mps2(gap_m, closing_mps, accel_mps2,
+                                        config.reaction_time_s, ego_speed_mps)
     l1, l2, l3 = config.warning_deceleration_levels_mps2
     warning = float(np.interp(min(driver, 1e6), [config.deceleration_no_danger_mps2, l1, l2,
                                                  l3], [0.0, 7.0, 8.0, 9.0]))
-    system = required_deceleration_mps2(gap_m, closing_mps, closing_accel_mps2,
-                                        config.brake_latency_s)
+    system = required_deceleration_mps2(gap_m, closing_mps, accel_mps2,
+                                        config.brake_latency_s, ego_speed_mps)
     return 10.0 if system >= config.eba_deceleration_mps2 else warning
-
-
-def headway_score(obj, ego_speed_mps, config):
-    """7 (level 1) when following closer than headway_warning_s, else 0."""
-    if config.headway_warning_s <= 0.0 or ego_speed_mps < config.headway_min_speed_mps:
-        return 0.0
-    return 7.0 if obj.longitudinal_m / ego_speed_mps < config.headway_warning_s else 0.0
 
 
 def proximity_score(obj, zone, config):
@@ -97,102 +170,153 @@ def velocity_known(obj, config):
 
 
 def closing_sample(obj, config):
-    """Closing speed for the acceleration estimate; None while not known well enough."""
-    if not velocity_known(obj, config) or not obj.confirmed \
-            or obj.longitudinal_m > config.acceleration_max_range_m:
+    """(closing speed, std) for the acceleration estimate; None while not known enough."""
+    if not velocity_known(obj, config) or not obj.confirmed:
         return None
-    return -obj.velocity_longitudinal_mps
+    return -obj.velocity_longitudinal_mps, obj.velocity_longitudinal_std_mps
 
 
-def path_window_s(obj, config):
-    """(enter, leave) times [s] of the object's lateral motion through the ego path.
+def lateral_speed_used(obj, config):
+    """Lateral velocity for the prediction: 0 unless significant and trustworthy.
 
-    None unless it moves towards the path faster than the minimum and significantly
-    (beyond crossing_significance_sigma of the tracker's lateral velocity uncertainty).
+    Significant: beyond crossing_significance_sigma of the tracker's estimate and
+    crossing_min_lateral_speed_mps. Trustworthy: a track measured in this frame (a
+    coasting track's lateral motion is extrapolation of the least reliable monocular
+    quantity; on KITTI 0052 a truck beside the path coasted 7 frames at 2 m/s into it)
+    and at least crossing_min_track_age_frames old (its velocity rests on more than a few
+    jittery detections; on 0052 a split truck track read 4 frames as 2 m/s).
     """
-    half = config.danger_zone_half_width_m
-    lateral, speed = obj.lateral_m, obj.velocity_lateral_mps
-    towards = -speed if lateral > 0.0 else speed
-    if towards < max(config.crossing_min_lateral_speed_mps,
-                     config.crossing_significance_sigma * obj.velocity_lateral_std_mps):
-        return None
-    return (abs(lateral) - half) / towards, (abs(lateral) + half) / towards
+    speed = obj.velocity_lateral_mps
+    if not obj.measured or obj.age_frames < config.crossing_min_track_age_frames:
+        return 0.0
+    if abs(speed) < max(config.crossing_min_lateral_speed_mps,
+                        config.crossing_significance_sigma * obj.velocity_lateral_std_mps):
+        return 0.0
+    return speed
 
 
-def predicted_collision_s(obj, arrival_s, config):
-    """When an object outside the path will meet the ego car there, or None.
-
-    The ego car reaches the object's distance at `arrival_s`; the object is in the path
-    between its enter and leave times; they meet if the two overlap within the tolerance.
-    """
-    window = path_window_s(obj, config)
-    if window is None or not math.isfinite(arrival_s):
-        return None
-    enter, leave = window
-    tolerance = config.crossing_tolerance_s
-    if enter < config.crossing_horizon_s and enter - tolerance <= arrival_s <= leave + tolerance:
-        return max(arrival_s, enter)
-    return None
-
-
-def in_path_when_measured(obj, config):
-    """Was the track's last measurement in the ego path (danger zone)? True if unknown.
-
-    A coasting track that was measured outside the path and is in it now only by
-    extrapolation of its lateral velocity (on KITTI 0052, a parked truck whose range and
-    lateral estimates drifted as the ego approached, coasting 7 frames) is not a car in
-    the path: it keeps the attention zone until a measurement puts it there.
-    """
-    lateral = obj.measured_lateral_m
-    return not math.isfinite(lateral) or abs(lateral) < config.danger_zone_half_width_m
+def kinematics(obj, accel, config):
+    """Kinematics of one object; `accel` = (closing acceleration, its std)."""
+    lateral = obj.lateral_m
+    if not obj.measured and math.isfinite(obj.measured_lateral_m):
+        lateral = obj.measured_lateral_m      # a coasting track: its last measured place
+    width = obj.width_m if math.isfinite(obj.width_m) else config.class_width_of(obj.class_name)
+    return Kinematics(
+        gap_m=obj.longitudinal_m, gap_std_m=obj.longitudinal_std_m,
+        closing_mps=-obj.velocity_longitudinal_mps,
+        closing_std_mps=obj.velocity_longitudinal_std_mps,
+        accel_mps2=accel[0], accel_std_mps2=accel[1], lateral_m=lateral,
+        lateral_std_m=obj.lateral_std_m, lateral_speed_mps=lateral_speed_used(obj, config),
+        lateral_speed_std_mps=obj.velocity_lateral_std_mps,
+        lateral_covariance=obj.lateral_velocity_covariance,
+        corridor_half_width_m=0.5 * (config.ego_width_m + width))
 
 
-def evaluate_object(obj, ego_speed_mps, closing_accel_mps2, config):
+def significant_accel(kin, k, config):
+    """Closing acceleration at its k-sigma lower bound; 0 unless significant at all."""
+    if not math.isfinite(kin.accel_std_mps2) \
+            or kin.accel_mps2 <= config.significance_sigma * kin.accel_std_mps2:
+        return 0.0
+    return max(kin.accel_mps2 - k * kin.accel_std_mps2, 0.0)
+
+
+def significant_closing(kin, k, config):
+    """Closing speed at its k-sigma lower bound; 0 unless significant at all."""
+    if kin.closing_mps <= config.significance_sigma * kin.closing_std_mps:
+        return 0.0
+    return kin.closing_mps - k * kin.closing_std_mps
+
+
+def level_score(kin, level, ego_speed_mps, vulnerability, config):
+    """Score at one level (0-based), with that level's confidence; 0 when not met."""
+    k = config.level_confidence_sigma[level]
+    gap = kin.gap_m + k * kin.gap_std_m
+    closing = significant_closing(kin, k, config)
+    accel = significant_accel(kin, k, config)
+    tti = time_to_impact_s(gap, closing, accel, ego_speed_mps)
+    if not math.isfinite(tti) or not kin.in_path(min(tti, config.ttc_no_danger_s), k):
+        return 0.0
+    score = max(time_score(tti / vulnerability, config),
+                deceleration_score(gap, closing, accel, ego_speed_mps, config))
+    return min(score, LEVEL_TOPS[level])
+
+
+def standing_still(ego_speed_mps, config):
+    return ego_speed_mps is not None and ego_speed_mps <= config.standstill_speed_mps
+
+
+def headway_score(kin, ego_speed_mps, config):
+    """7 (level 1) when following a car in the path closer than headway_warning_s."""
+    if config.headway_warning_s <= 0.0 or ego_speed_mps is None \
+            or ego_speed_mps < config.headway_min_speed_mps:
+        return 0.0
+    if not kin.in_path(0.0, config.level_confidence_sigma[0]):
+        return 0.0
+    return LEVEL_1_DANGER if kin.gap_m / ego_speed_mps < config.headway_warning_s else 0.0
+
+
+def close_pass_score(obj, kin, tti_s, config):
+    """7 (level 1, never more) when a pedestrian or cyclist is passed too close."""
+    if obj.class_name not in VULNERABLE_CLASSES or not tti_s <= config.ttc_levels_s[0]:
+        return 0.0
+    clearance = kin.clearance_at(tti_s)
+    return LEVEL_1_DANGER if clearance < config.close_pass_clearance_m else 0.0
+
+
+def evaluate_object(obj, ego_speed_mps, accel, config):
     """ObjectDanger of one object under the default profile.
 
-    `closing_accel_mps2`: estimated rate of change of the closing speed (positive: the gap
-    closes faster and faster), from safedrive_danger.history.
+    `ego_speed_mps`: the ego speed (>= 0), or None when not known. `accel`: (closing
+    acceleration, its std) from safedrive_danger.history.
     """
     zone = zone_of(obj, config)
-    if zone == ZONE_DANGER and not obj.measured and not in_path_when_measured(obj, config):
-        zone = ZONE_ATTENTION    # coasted into the path: extrapolation only (see below)
     if zone != ZONE_IGNORED and obj.longitudinal_m <= 0.0:
         zone = ZONE_IGNORED      # alongside or behind the bumper: no forward collision
     if zone == ZONE_IGNORED or (not obj.confirmed and not config.use_tentative_tracks):
-        return _result(obj, zone, CRITERION_NONE, 0.0, math.inf)
-    gap, closing = obj.longitudinal_m, -obj.velocity_longitudinal_mps
-    ttc = time_to_collision_s(gap, closing, closing_accel_mps2)
+        return _result(obj, zone, CRITERION_NONE, 0.0, None, math.inf)
+    kin = kinematics(obj, accel, config)
+    k1 = config.level_confidence_sigma[0]
+    tti = time_to_impact_s(kin.gap_m, significant_closing(kin, k1, config),
+                           significant_accel(kin, k1, config), ego_speed_mps)
     proximity = proximity_score(obj, zone, config)
     if not velocity_known(obj, config):
-        return _result(obj, zone, CRITERION_DISTANCE, proximity, ttc)
+        return _result(obj, zone, CRITERION_DISTANCE, proximity, kin, tti)
     vulnerability = config.vulnerability_of(obj.class_name)
-    if zone == ZONE_DANGER:
-        danger = max(time_score(ttc / vulnerability, config),
-                     deceleration_score(gap, closing, closing_accel_mps2, config),
-                     headway_score(obj, ego_speed_mps, config), proximity)
-        return _result(obj, zone, CRITERION_TIME_TO_COLLISION, danger, ttc)
-    # A crossing is predicted only from a track measured in this frame: a coasting track's
-    # lateral motion is pure extrapolation of the least reliable monocular quantity. On
-    # KITTI 0052 a truck beside the path, seen for 3 frames (a near box cut at the image
-    # top, its lateral position drifting 0.5 m), coasted 7 frames at 2 m/s into the path.
-    # In the path, coasting keeps the time criteria (a missed frame must not drop a
-    # warning); outside it, the level hysteresis holds a raised warning over a miss.
-    # Nor from a young track: its velocity rests on a few frames and the broad prior of a
-    # new track, so box jitter (on KITTI 0052 a parked truck's range jumped back 1.2 m,
-    # the track split, and the new one read 4 jittery frames as 2 m/s towards the path
-    # at 0.4 m/s std) passes every significance test. See crossing_min_track_age_frames.
-    crossing = obj.measured and obj.age_frames >= config.crossing_min_track_age_frames
-    collision_s = predicted_collision_s(obj, ttc, config) if crossing else None
-    if collision_s is None:
-        return _result(obj, zone, CRITERION_DISTANCE, proximity, ttc)
-    danger = max(time_score(collision_s / vulnerability, config),
-                 deceleration_score(gap, closing, closing_accel_mps2, config), proximity)
-    return _result(obj, zone, CRITERION_INTERSECTION, danger, collision_s)
+    levels = [level_score(kin, level, ego_speed_mps, vulnerability, config)
+              for level in range(len(LEVEL_TOPS))]
+    danger = max(levels)
+    if standing_still(ego_speed_mps, config):
+        danger = min(danger, LEVEL_TOPS[0])
+    danger = max(danger, proximity, headway_score(kin, ego_speed_mps, config))
+    pass_score = close_pass_score(obj, kin, tti, config)
+    if max(levels) > 0.0:
+        criterion = CRITERION_TIME_TO_COLLISION if zone == ZONE_DANGER \
+            else CRITERION_INTERSECTION
+    elif pass_score > danger:
+        criterion, danger = CRITERION_DISTANCE, pass_score
+    else:
+        criterion = CRITERION_TIME_TO_COLLISION if zone == ZONE_DANGER \
+            else CRITERION_DISTANCE
+    return _result(obj, zone, criterion, danger, kin, tti)
 
 
-def _result(obj, zone, criterion, danger, ttc_s):
+def _result(obj, zone, criterion, danger, kin, tti_s):
     danger = cap(danger)
-    return ObjectDanger(
+    result = ObjectDanger(
         track_id=obj.track_id, class_name=obj.class_name, zone=zone, criterion=criterion,
         danger=danger, haptic_level=haptic_level(danger), longitudinal_m=obj.longitudinal_m,
-        lateral_m=obj.lateral_m, ttc_s=ttc_s)
+        lateral_m=obj.lateral_m, ttc_s=_range_over_closing(obj), time_to_impact_s=tti_s)
+    if kin is not None:
+        horizon = tti_s if math.isfinite(tti_s) else 0.0
+        result.in_path = math.isfinite(tti_s) and kin.in_path(horizon, 1.0)
+        result.lateral_clearance_m = kin.clearance_at(horizon)
+        result.closing_speed_mps = kin.closing_mps
+        result.closing_speed_std_mps = kin.closing_std_mps
+        result.acceleration_longitudinal_mps2 = -kin.accel_mps2 \
+            if math.isfinite(kin.accel_std_mps2) else 0.0
+    return result
+
+
+def _range_over_closing(obj):
+    closing = -obj.velocity_longitudinal_mps
+    return max(obj.longitudinal_m, 0.0) / closing if closing > 0.0 else math.inf

@@ -24,8 +24,10 @@ class EgoSpeed:
 
 
 class EgoSpeedBuffer:
-    def __init__(self, max_age_s, fallback_speed_mps=-1.0, history_s=5.0, size=2000):
+    def __init__(self, max_age_s, fallback_speed_mps=-1.0, history_s=5.0, size=2000,
+                 max_speed_mps=70.0):
         self.max_age_s = max_age_s
+        self.max_speed_mps = max_speed_mps      # faster is implausible for the car
         self.fallback_speed_mps = fallback_speed_mps     # < 0: no fallback
         self.history_s = history_s
         self._samples = deque(maxlen=size)                # (stamp_s, speed_mps)
@@ -36,6 +38,9 @@ class EgoSpeedBuffer:
         # (KITTI 0052), and reversing means no forward collision (the core uses max(v, 0)).
         if not math.isfinite(speed_mps):
             return f'ego speed {speed_mps!r} m/s is not a finite number'
+        if abs(speed_mps) > self.max_speed_mps:
+            return (f'ego speed {speed_mps!r} m/s is implausible (max_ego_speed_mps = '
+                    f'{self.max_speed_mps} m/s)')
         if stamp_s <= 0.0:
             return 'ego speed message has no header stamp'
         if self._samples and stamp_s < self._samples[-1][0] - 1.0:

@@ -1,84 +1,58 @@
-"""Closing acceleration per track: slope of the tracked closing speed over a short window.
+"""Closing acceleration per track, with its uncertainty, from the tracked closing speed.
 
-The tracker is a constant-velocity filter, so a braking lead car shows up as a closing speed
-that keeps rising; its slope over `window_s` is what the default profile uses to shorten
-the TTC (see fcw.time_to_collision_s). The slope is noisy, and how noisy depends on the
-range (about 0.5 m/s^2 at 12 m, several m/s^2 at 45 m), so each track is its own
-reference: the slope counts only when it exceeds `sigma` times the RMS of the track's own
-slopes over the `noise_window_s` before the current window (and `noise_floor_mps2`), i.e.
-when the track now accelerates clearly more than it did while it was steady.
+The tracker is a constant-velocity filter, so a braking lead car shows up as a closing
+speed that keeps rising. Its rate of change over `window_s` is
+a = (c(t) - c(t - window)) / window, and its 1-sigma is
+sqrt(sigma_c(t)^2 + sigma_c(t - window)^2) / window from the tracker's own velocity
+uncertainty at both ends. The filter's errors at the two instants are positively
+correlated, so this sum over-states the difference's variance: a conservative sigma, which
+is what a significance test wants. It works at any range: far away the tracker's sigma is
+large and so is sigma_a; the decision of when a is significant is left to the caller
+(fcw.py, one confidence per level).
 """
 from collections import deque
 import math
 
-import numpy as np
-
-
-class _TrackHistory:
-    def __init__(self):
-        self.speeds = deque()     # (stamp_s, closing_mps)
-        self.slopes = deque()     # (stamp_s, slope_mps2) of earlier windows
-
 
 class ClosingAcceleration:
-    def __init__(self, window_s, noise_window_s, sigma, noise_floor_mps2, limit_mps2,
-                 min_samples=5, min_reference_slopes=5):
+    def __init__(self, window_s, noise_floor_mps2, limit_mps2, min_fraction=0.8):
         self.window_s = window_s
-        self.noise_window_s = noise_window_s
-        self.sigma = sigma
         self.noise_floor_mps2 = noise_floor_mps2
         self.limit_mps2 = limit_mps2
-        self.min_samples = min_samples
-        self.min_reference_slopes = min_reference_slopes
+        self.min_fraction = min_fraction    # shortest usable span, as a share of window_s
         self._tracks = {}
 
     def reset(self):
         self._tracks.clear()
 
     def update(self, stamp_s, closing_by_track):
-        """Add {track_id: closing speed [m/s] or None}; return {track_id: m/s^2 >= 0}.
+        """Add {track_id: (closing m/s, std m/s) or None}; return {id: (a, sigma_a)}.
 
-        None (velocity not known well enough yet) restarts that track's history. Tracks
-        not in this frame are forgotten, so a reused id starts fresh.
+        a > 0: the gap closes faster and faster. sigma_a is inf while the history is too
+        short. None (velocity not known well enough yet) restarts that track's history.
+        Tracks not in this frame are forgotten, so a reused id starts fresh.
         """
         for track_id in list(self._tracks):
             if track_id not in closing_by_track:
                 del self._tracks[track_id]
         result = {}
-        for track_id, closing in closing_by_track.items():
-            if closing is None:
+        for track_id, sample in closing_by_track.items():
+            if sample is None:
                 self._tracks.pop(track_id, None)
-                result[track_id] = 0.0
+                result[track_id] = (0.0, math.inf)
                 continue
-            history = self._tracks.setdefault(track_id, _TrackHistory())
-            result[track_id] = self._update_track(history, stamp_s, closing)
+            history = self._tracks.setdefault(track_id, deque())
+            result[track_id] = self._update_track(history, stamp_s, *sample)
         return result
 
-    def _update_track(self, history, stamp_s, closing):
-        history.speeds.append((stamp_s, closing))
-        _drop_before(history.speeds, stamp_s - self.window_s - 1e-6)
-        slope = _slope(history.speeds) if len(history.speeds) >= self.min_samples else None
-        if slope is None:
-            return 0.0
-        # Reference: slopes of windows that ended before the current window began.
-        _drop_before(history.slopes, stamp_s - self.window_s - self.noise_window_s)
-        reference = [s for t, s in history.slopes if t <= stamp_s - self.window_s + 1e-6]
-        history.slopes.append((stamp_s, slope))
-        if len(reference) < self.min_reference_slopes:
-            return 0.0
-        noise = max(math.sqrt(float(np.mean(np.square(reference)))), self.noise_floor_mps2)
-        if slope <= self.sigma * noise:
-            return 0.0
-        return float(min(slope, self.limit_mps2))
-
-
-def _drop_before(samples, oldest_s):
-    while samples and samples[0][0] < oldest_s:
-        samples.popleft()
-
-
-def _slope(samples):
-    t, v = np.array(samples).T
-    t = t - t.mean()
-    spread = float(np.dot(t, t))
-    return float(np.dot(t, v - v.mean()) / spread) if spread > 0.0 else None
+    def _update_track(self, history, stamp_s, closing, std):
+        history.append((stamp_s, closing, std))
+        while len(history) > 1 and history[1][0] <= stamp_s - self.window_s + 1e-6:
+            history.popleft()          # keep one sample at or before the window start
+        then_s, then_closing, then_std = history[0]
+        span = stamp_s - then_s
+        if span < self.min_fraction * self.window_s:
+            return 0.0, math.inf
+        accel = (closing - then_closing) / span
+        sigma = max(math.hypot(std, then_std) / span, self.noise_floor_mps2)
+        return float(max(min(accel, self.limit_mps2), -self.limit_mps2)), float(sigma)

@@ -1,165 +1,220 @@
-"""The default profile: TTC, required deceleration, intersection, proximity cap."""
+"""The default profile: uncertainty-aware TTC, required deceleration and in-path test."""
 import math
 
+import numpy as np
 import pytest
 
-from safedrive_danger.common import TrackedObject
+from safedrive_danger.common import from_track, TrackedObject
 from safedrive_danger.config import DangerConfig
-from safedrive_danger.fcw import (evaluate_object, required_deceleration_mps2, time_score,
-                                  time_to_collision_s)
+from safedrive_danger.core import DangerEvaluator
+from safedrive_danger.fcw import (evaluate_object, required_deceleration_mps2,
+                                  SKIPPED_WITHOUT_EGO_SPEED, time_score, time_to_impact_s)
 from safedrive_danger.levels import (CRITERION_DISTANCE, CRITERION_INTERSECTION,
                                      CRITERION_NONE, CRITERION_TIME_TO_COLLISION, LEVEL_1,
                                      LEVEL_EBA, LEVEL_NONE, ZONE_IGNORED)
 
 CONFIG = DangerConfig().validate()
+KNOWN = (0.0, math.inf)        # no acceleration estimate yet
 
 
-def closing(gap, speed, lateral=0.0, cls='Car', accel=0.0, **kw):
-    obj = TrackedObject(1, cls, gap, lateral, velocity_longitudinal_mps=-speed, **kw)
-    return evaluate_object(obj, speed, accel, CONFIG)
+def obj(gap, closing, lateral=0.0, cls='Car', gap_std=0.2, closing_std=0.3, lateral_std=0.2,
+        **kw):
+    return TrackedObject(1, cls, gap, lateral, velocity_longitudinal_mps=-closing,
+                         velocity_longitudinal_std_mps=closing_std, longitudinal_std_m=gap_std,
+                         lateral_std_m=lateral_std, **kw)
 
 
-def test_ttc_constant_speed_and_braking_lead():
-    assert time_to_collision_s(20.0, 10.0) == pytest.approx(2.0)
-    assert time_to_collision_s(20.0, 0.0) == math.inf
-    assert time_to_collision_s(20.0, -3.0) == math.inf
-    # gap = 2 t + 3 t^2 closes at t = 2 s
-    assert time_to_collision_s(16.0, 2.0, 6.0) == pytest.approx(2.0)
-    # a negative (opening) acceleration never lengthens the constant-speed TTC
-    assert time_to_collision_s(20.0, 10.0, -5.0) == pytest.approx(2.0)
-    assert time_to_collision_s(-1.0, 10.0) == 0.0
+def evaluate(o, ego, accel=KNOWN):
+    return evaluate_object(o, ego, accel, CONFIG)
+
+
+def test_time_to_impact_constant_speed_and_braking_lead():
+    assert time_to_impact_s(20.0, 10.0) == pytest.approx(2.0)
+    assert time_to_impact_s(20.0, 0.0) == math.inf
+    assert time_to_impact_s(20.0, -3.0) == math.inf
+    assert time_to_impact_s(16.0, 2.0, 6.0) == pytest.approx(2.0)    # 2 t + 3 t^2 = 16
+    assert time_to_impact_s(20.0, 10.0, -5.0) == pytest.approx(2.0)  # never lengthened
+    assert time_to_impact_s(-1.0, 10.0) == 0.0
+    # 50 km/h lead braking at 6 m/s^2 from 30 m: it stops after 2.31 s and 16.1 m, the
+    # ego (not braking) reaches it at (30 + 16.1) / 13.9 = 3.32 s.
+    assert time_to_impact_s(30.0, 0.0, 6.0, ego_speed_mps=13.89) == pytest.approx(
+        (30.0 + 13.89 ** 2 / 12.0) / 13.89, rel=1e-6)
+    # Without the ego speed the lead is assumed to go on braking: sqrt(2 * 30 / 6).
+    assert time_to_impact_s(30.0, 0.0, 6.0) == pytest.approx(math.sqrt(10.0))
 
 
 def test_required_deceleration():
-    # 10 m/s closing, 25 m gap, no delay: v^2 / (2 d) = 2 m/s^2
     assert required_deceleration_mps2(25.0, 10.0, 0.0, 0.0) == pytest.approx(2.0)
-    # 1 s delay eats 10 m of the gap
     assert required_deceleration_mps2(25.0, 10.0, 0.0, 1.0) == pytest.approx(100.0 / 30.0)
-    # a lead braking at 2 m/s^2 adds its deceleration
     assert required_deceleration_mps2(25.0, 10.0, 2.0, 0.0) == pytest.approx(4.0)
     assert required_deceleration_mps2(5.0, 10.0, 0.0, 1.0) == math.inf
     assert required_deceleration_mps2(25.0, -1.0, 0.0, 1.0) == 0.0
+    # A lead that stops first: the ego must stop behind its stopping point.
+    v, a = 13.89, 6.0
+    assert required_deceleration_mps2(30.0, 0.0, a, 0.0, ego_speed_mps=v) == pytest.approx(
+        v * v / (2.0 * (30.0 + v * v / (2.0 * a))))
 
 
-def test_time_score_hits_the_table_at_the_configured_ttcs():
+def test_time_score_hits_the_table_at_the_configured_times():
     l1, l2, l3, eba = CONFIG.ttc_levels_s
     assert [time_score(t, CONFIG) for t in (l1, l2, l3, eba)] == pytest.approx(
         [7.0, 8.0, 9.0, 10.0])
     assert time_score(CONFIG.ttc_no_danger_s, CONFIG) == 0.0
     assert time_score(math.inf, CONFIG) == 0.0
-    assert time_score(0.1, CONFIG) == 10.0
 
 
-def test_stationary_car_ahead_levels_follow_ttc():
-    speed = 8.0     # 28.8 km/h: the time score rules, deceleration is mild
-    far = closing(8.0 * 4.0, speed)
-    assert far.criterion == CRITERION_TIME_TO_COLLISION and far.haptic_level == LEVEL_NONE
-    warn = closing(8.0 * 2.5, speed)
-    assert warn.haptic_level == LEVEL_1 and warn.ttc_s == pytest.approx(2.5)
-    assert closing(8.0 * 0.9, speed).haptic_level == LEVEL_EBA
+def test_stationary_car_ahead_levels_follow_time_to_impact():
+    speed = 8.0
+    assert evaluate(obj(8.0 * 4.0, speed), speed).haptic_level == LEVEL_NONE
+    warn = evaluate(obj(8.0 * 2.8, speed), speed)
+    assert warn.haptic_level == LEVEL_1 and warn.criterion == CRITERION_TIME_TO_COLLISION
+    assert warn.ttc_s == pytest.approx(2.8) and warn.in_path
+    assert warn.closing_speed_mps == 8.0 and warn.closing_speed_std_mps == 0.3
+    assert evaluate(obj(8.0 * 0.7, speed), speed).haptic_level == LEVEL_EBA
 
 
-def test_high_closing_speed_warns_earlier_than_ttc_alone():
-    # 22 m/s closing, TTC 3.0 s: time score below 7, but braking after 1 s reaction needs
-    # 22^2 / (2 * (66 - 22)) = 5.5 m/s^2 -> level 2.
-    result = closing(66.0, 22.0)
-    assert time_score(3.0, CONFIG) < 7.0
-    assert result.danger >= 8.0
+def test_each_level_needs_its_own_confidence():
+    # 7 m ahead closing at 8 m/s: EBA at 2 sigma (7.4 m / 7.4 m/s = 1 s). With a
+    # closing-speed sigma of 2.5 m/s the EBA bound (8 - 2 * 2.5 = 3 m/s) is far from it.
+    sure = evaluate(obj(7.0, 8.0, closing_std=0.3), 8.0)
+    unsure = evaluate(obj(7.0, 8.0, closing_std=2.5), 8.0)
+    assert sure.haptic_level == LEVEL_EBA
+    assert 1 <= unsure.haptic_level < LEVEL_EBA
 
 
-def test_braking_lead_car_warns_before_its_speed_difference_shows():
-    steady = closing(11.0, 3.6)
-    braking = closing(11.0, 3.6, accel=6.0)
-    assert steady.haptic_level == LEVEL_NONE
+def test_standing_queue_noise_gives_no_eba_and_nothing_above_level_1():
+    # Ego stopped, car 4 m ahead, the tracker reads 1 m/s closing (noise) at 0.8 m/s std:
+    # not significant at 1.5 sigma.
+    assert evaluate(obj(4.0, 1.0, closing_std=0.8, gap_std=0.5), 0.0).danger < 7.0
+    # 2.5 m ahead, 2 +- 0.3 m/s: significant, but a standing ego has nothing to brake.
+    near = obj(2.5, 2.0, closing_std=0.3, gap_std=0.5)
+    assert evaluate(near, 0.0).haptic_level == LEVEL_1
+    assert evaluate(near, 2.0).haptic_level >= 2          # the same while the ego moves
+
+
+def test_cyclist_passed_at_half_a_metre_is_a_level_1_warning_never_eba():
+    # Ego 50 km/h, cyclist at 25 km/h, 0.91 + 0.4 + 0.5 m to the right of the centre.
+    cyclist = obj(8.0, 6.95, lateral=-1.81, cls='Cyclist', lateral_std=0.3)
+    result = evaluate(cyclist, 13.9)
+    assert result.haptic_level == LEVEL_1 and not result.in_path
+    assert result.lateral_clearance_m == pytest.approx(0.5)
+    wide = evaluate(obj(8.0, 6.95, lateral=-2.91, cls='Cyclist', lateral_std=0.3), 13.9)
+    assert wide.haptic_level == LEVEL_NONE          # 1.6 m: the 1.5 m rule is kept
+    # A car at the same place is not a close-pass warning (not vulnerable), nor in path.
+    assert evaluate(obj(8.0, 6.95, lateral=-2.3, lateral_std=0.3), 13.9).haptic_level == 0
+
+
+def test_offset_car_overlapping_the_ego_is_in_path():
+    # Half the car overlaps (y = 1.2 m, corridor 0.91 + 0.9): EBA when certain enough.
+    result = evaluate(obj(6.0, 10.0, lateral=1.2, lateral_std=0.1), 10.0)
+    assert result.in_path and result.haptic_level == LEVEL_EBA
+    assert result.lateral_clearance_m == pytest.approx(1.2 - 1.81)
+    # Known less well laterally (0.5 m): still a warning, not an emergency brake.
+    vague = evaluate(obj(6.0, 10.0, lateral=1.2, lateral_std=0.5), 10.0)
+    assert 1 <= vague.haptic_level < LEVEL_EBA
+
+
+def test_track_width_beats_the_class_prior():
+    narrow = evaluate(obj(6.0, 10.0, lateral=1.6, lateral_std=0.05, width_m=0.6), 10.0)
+    prior = evaluate(obj(6.0, 10.0, lateral=1.6, lateral_std=0.05), 10.0)
+    assert prior.in_path and not narrow.in_path
+
+
+def test_crossing_pedestrian_predicted_in_path_at_arrival():
+    # Ego 10 m/s, pedestrian 25 m ahead, 3 m right, walking left at 1.4 m/s: at the
+    # arrival (2.5 s) it is at +0.5 m, in the path.
+    walker = dict(lateral=-3.0, cls='Pedestrian', closing_std=0.2, lateral_std=0.15)
+    result = evaluate(obj(25.0, 10.0, velocity_lateral_mps=1.4, velocity_lateral_std_mps=0.1,
+                          **walker), 10.0)
+    assert result.criterion == CRITERION_INTERSECTION and result.haptic_level >= LEVEL_1
+    away = evaluate(obj(25.0, 10.0, velocity_lateral_mps=-1.4, velocity_lateral_std_mps=0.1,
+                        **walker), 10.0)
+    assert away.criterion == CRITERION_DISTANCE and away.haptic_level == LEVEL_NONE
+
+
+def test_crossing_needs_a_measured_old_track_and_three_sigma():
+    walker = dict(lateral=-3.0, cls='Pedestrian', closing_std=0.2, lateral_std=0.15,
+                  velocity_lateral_mps=1.4)
+    good = evaluate(obj(25.0, 10.0, velocity_lateral_std_mps=0.4, **walker), 10.0)
+    drift = evaluate(obj(25.0, 10.0, velocity_lateral_std_mps=0.5, **walker), 10.0)  # 2.8 s
+    young = evaluate(obj(25.0, 10.0, velocity_lateral_std_mps=0.1,
+                         age_frames=CONFIG.crossing_min_track_age_frames - 1, **walker), 10.0)
+    coasting = evaluate(obj(25.0, 10.0, velocity_lateral_std_mps=0.1, measured=False,
+                            **walker), 10.0)
+    assert good.haptic_level >= LEVEL_1
+    assert [r.haptic_level for r in (drift, young, coasting)] == [0, 0, 0]
+
+
+def test_braking_lead_is_warned_from_its_significant_deceleration():
+    # Both at 50 km/h, lead 28 m ahead, closing at 2 m/s and rising at 5 +- 1 m/s^2.
+    steady = evaluate(obj(28.0, 2.0), 13.9)
+    braking = evaluate(obj(28.0, 2.0), 13.9, accel=(5.0, 1.0))
+    noise = evaluate(obj(28.0, 2.0), 13.9, accel=(5.0, 6.0))     # not significant
+    assert steady.haptic_level == LEVEL_NONE == noise.haptic_level
     assert braking.haptic_level >= LEVEL_1
-    assert braking.ttc_s < steady.ttc_s
+    assert braking.time_to_impact_s < steady.time_to_impact_s
+    assert braking.acceleration_longitudinal_mps2 == -5.0
 
 
-def test_pedestrians_are_warned_earlier_by_their_vulnerability():
-    car = closing(10.0 * 3.5, 10.0)
-    walker = closing(10.0 * 3.5, 10.0, cls='Pedestrian')
-    assert car.haptic_level == LEVEL_NONE
-    assert walker.haptic_level >= LEVEL_1     # TTC 3.5 s / 1.5 = 2.33 s
+def test_without_ego_speed_relative_motion_still_decides():
+    car = obj(8.0, 10.0)
+    result = evaluate(car, None)
+    assert result.haptic_level == LEVEL_EBA         # closing 10 m/s 8 m ahead
+    evaluator = DangerEvaluator(CONFIG)
+    frame = evaluator.evaluate(0.0, None, [car])
+    assert not frame.ego_speed_valid and frame.haptic_level == LEVEL_EBA
+    assert frame.skipped_criteria == list(SKIPPED_WITHOUT_EGO_SPEED)
+    assert all(': ' in c for c in frame.skipped_criteria)
+    assert DangerEvaluator(CONFIG).evaluate(0.0, 5.0, [car]).skipped_criteria == []
 
 
 def test_parked_car_beside_the_path_gives_no_warning():
     for gap in (30.0, 15.0, 5.0, 1.0):
-        result = closing(gap, 13.9, lateral=-2.5)
-        assert result.criterion == CRITERION_DISTANCE
-        assert result.haptic_level == LEVEL_NONE
+        result = evaluate(obj(gap, 13.9, lateral=-2.5), 13.9)
+        assert result.haptic_level == LEVEL_NONE and not result.in_path
         assert result.danger <= CONFIG.proximity_max_danger
 
 
-def test_crossing_pedestrian_predicted_in_path_at_arrival():
-    # Ego 10 m/s, pedestrian 25 m ahead, 3 m right, walking left at 1.4 m/s: in the path
-    # (|y| < 2 m) from 0.7 s to 3.6 s; the ego arrives after 2.5 s.
-    result = closing(25.0, 10.0, lateral=-3.0, cls='Pedestrian', velocity_lateral_mps=1.4)
-    assert result.criterion == CRITERION_INTERSECTION
-    assert result.ttc_s == pytest.approx(2.5)
-    assert result.haptic_level >= LEVEL_1
-    away = closing(25.0, 10.0, lateral=-3.0, cls='Pedestrian', velocity_lateral_mps=-1.4)
-    assert away.criterion == CRITERION_DISTANCE and away.haptic_level == LEVEL_NONE
-    # Has crossed long before the ego gets there: leaves the path at 3.6 s, ego at 8 s.
-    early = closing(80.0, 10.0, lateral=-3.0, cls='Pedestrian', velocity_lateral_mps=1.4)
-    assert early.criterion == CRITERION_DISTANCE
-
-
-def test_crossing_is_predicted_only_from_a_measured_track():
-    # The same pedestrian while its track coasts (missed this frame): no crossing predicted.
-    coasting = closing(25.0, 10.0, lateral=-3.0, cls='Pedestrian', velocity_lateral_mps=1.4,
-                       measured=False)
-    assert coasting.criterion == CRITERION_DISTANCE and coasting.haptic_level == LEVEL_NONE
-    # In the path a coasting track keeps its time criterion (a miss must not drop a warning).
-    ahead = closing(15.0, 10.0, measured=False)
-    assert ahead.criterion == CRITERION_TIME_TO_COLLISION and ahead.haptic_level >= LEVEL_1
-
-
-def test_crossing_needs_three_sigma_of_lateral_speed():
-    # The parked truck of KITTI 0052 in miniature: 6 m ahead, 3.3 m left, ego 2 m/s, its
-    # lateral estimate drifting towards the path at 1.0 m/s with a 0.4 m/s std (2.5 sigma).
-    drift = dict(lateral=3.3, cls='Truck', velocity_lateral_mps=-1.0,
-                 velocity_lateral_std_mps=0.4)
-    assert closing(6.0, 4.0, **drift).criterion == CRITERION_DISTANCE
-    walker = dict(drift, velocity_lateral_std_mps=0.3)      # 3.3 sigma: a crossing
-    assert closing(6.0, 4.0, **walker).criterion == CRITERION_INTERSECTION
-
-
-def test_crossing_is_not_predicted_from_a_young_track():
-    walker = dict(lateral=-3.0, cls='Pedestrian', velocity_lateral_mps=1.4)
-    young = closing(25.0, 10.0, age_frames=CONFIG.crossing_min_track_age_frames - 1, **walker)
-    old = closing(25.0, 10.0, age_frames=CONFIG.crossing_min_track_age_frames, **walker)
-    assert young.criterion == CRITERION_DISTANCE and young.haptic_level == LEVEL_NONE
-    assert old.criterion == CRITERION_INTERSECTION and old.haptic_level >= LEVEL_1
-
-
-def test_tentative_and_behind_bumper_tracks_are_not_evaluated():
-    assert closing(10.0, 10.0, confirmed=False).criterion == CRITERION_NONE
-    assert closing(-0.5, 10.0).zone == ZONE_IGNORED
-    assert closing(10.0, 10.0, range_trusted=False).danger == 0.0
+def test_tentative_behind_bumper_and_untrusted_tracks_are_not_evaluated():
+    assert evaluate(obj(10.0, 10.0, confirmed=False), 10.0).criterion == CRITERION_NONE
+    assert evaluate(obj(-0.5, 10.0), 10.0).zone == ZONE_IGNORED
+    assert evaluate(obj(10.0, 10.0, range_trusted=False), 10.0).danger == 0.0
 
 
 def test_tailgating_is_a_level_1_warning_only():
-    speed = 13.9                                   # 50 km/h, lead at the same speed
-    close = evaluate_object(TrackedObject(1, 'Car', 12.0, 0.0), speed, 0.0, CONFIG)
-    normal = evaluate_object(TrackedObject(1, 'Car', 2.0 * speed, 0.0), speed, 0.0, CONFIG)
-    queue = evaluate_object(TrackedObject(1, 'Car', 3.0, 0.0), 2.0, 0.0, CONFIG)
-    assert close.haptic_level == LEVEL_1 and close.danger == 7.0     # 0.86 s gap
-    assert normal.haptic_level == LEVEL_NONE                         # 2 s gap
-    assert queue.haptic_level == LEVEL_NONE                          # below 30 km/h
+    speed = 13.9
+    assert evaluate(obj(12.0, 0.0), speed).danger == 7.0             # 0.86 s gap
+    assert evaluate(obj(2.0 * speed, 0.0), speed).haptic_level == LEVEL_NONE
+    assert evaluate(obj(3.0, 0.0), 2.0).haptic_level == LEVEL_NONE   # queue: below 30 km/h
+    assert evaluate(obj(12.0, 0.0), None).danger < 7.0               # no speed, no headway
 
 
 def test_uncertain_velocity_gets_no_time_criterion():
-    sure = closing(20.0, 10.0)
-    unsure = evaluate_object(TrackedObject(1, 'Car', 20.0, 0.0, velocity_longitudinal_mps=-10.0,
-                                           velocity_longitudinal_std_mps=5.0),
-                             10.0, 0.0, CONFIG)
-    assert sure.haptic_level >= LEVEL_1
+    unsure = evaluate(obj(20.0, 10.0, closing_std=5.0), 10.0)
     assert unsure.criterion == CRITERION_DISTANCE and unsure.haptic_level == LEVEL_NONE
 
 
-def test_acceleration_is_only_estimated_where_ranging_can_see_it():
-    from safedrive_danger.fcw import closing_sample
-    near = TrackedObject(1, 'Car', 20.0, 0.0, velocity_longitudinal_mps=-3.0)
-    far = TrackedObject(1, 'Car', 40.0, 0.0, velocity_longitudinal_mps=-3.0)
-    assert closing_sample(near, CONFIG) == 3.0
-    assert closing_sample(far, CONFIG) is None
+class _Track:
+    """A safedrive_msgs/Track-like object (the fields from_track reads)."""
+
+    def __init__(self, covariance):
+        self.id, self.class_name, self.state, self.age_frames = 4, 'Car', 1, 20
+        self.longitudinal_m, self.lateral_m = 12.0, 0.5
+        self.velocity_longitudinal_mps, self.velocity_lateral_mps = -3.0, 0.1
+        self.position_std_m, self.longitudinal_std_m, self.lateral_std_m = 0.4, 0.0, 0.0
+        self.velocity_longitudinal_std_mps, self.velocity_lateral_std_mps = 0.5, 0.2
+        self.covariance, self.width_m = covariance, 0.0
+
+
+def test_track_covariance_is_used_and_all_zero_means_unknown():
+    unknown = from_track(_Track([0.0] * 16))
+    assert unknown.longitudinal_std_m == 0.4 == unknown.lateral_std_m   # position_std_m
+    assert math.isnan(unknown.width_m)
+    cov = np.diag([0.25, 0.09, 0.36, 0.01])
+    cov[1, 3] = cov[3, 1] = 0.02
+    known = from_track(_Track(list(cov.ravel())))
+    assert known.longitudinal_std_m == pytest.approx(0.5)
+    assert known.lateral_std_m == pytest.approx(0.3)
+    assert known.velocity_longitudinal_std_mps == pytest.approx(0.6)
+    assert known.velocity_lateral_std_mps == pytest.approx(0.2)      # the larger std field
+    assert known.lateral_velocity_covariance == pytest.approx(0.02)

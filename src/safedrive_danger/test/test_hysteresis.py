@@ -1,4 +1,6 @@
 """Level hysteresis and minimum on-time, and the frame result of the default profile."""
+import math
+
 import pytest
 
 from safedrive_danger.common import TrackedObject
@@ -39,37 +41,34 @@ def test_time_going_backwards_does_not_hold_forever():
 
 
 def estimator():
-    return ClosingAcceleration(window_s=0.5, noise_window_s=2.0, sigma=3.0,
-                               noise_floor_mps2=0.5, limit_mps2=10.0)
+    return ClosingAcceleration(window_s=1.0, noise_floor_mps2=0.2, limit_mps2=10.0)
 
 
-def test_closing_acceleration_counts_only_above_the_tracks_own_noise():
-    quiet, noisy = estimator(), estimator()
-    wobble = [1.0, -1.0] * 10            # +-1 m/s each frame: slopes of about 1.7 m/s^2
-    for i in range(20):                  # 2 s steady
-        quiet.update(0.1 * i, {1: 5.0})
-        noisy.update(0.1 * i, {1: 5.0 + wobble[i]})
-    ramp = {}
-    for k in range(1, 7):                # then the gap closes faster by 3 m/s^2
-        t = 1.9 + 0.1 * k
-        ramp['quiet'] = quiet.update(t, {1: 5.0 + 0.3 * k})[1]
-        ramp['noisy'] = noisy.update(t, {1: 5.0 + 0.3 * k})[1]
-    assert ramp['quiet'] == pytest.approx(3.0)          # 3 > 3 x noise floor 0.5
-    assert ramp['noisy'] == 0.0                         # 3 < 3 x its own wobble
-
-
-def test_closing_acceleration_needs_history_and_forgets():
+def test_closing_acceleration_and_its_sigma_from_both_ends_of_the_window():
     acc = estimator()
-    for i in range(4):
-        assert acc.update(0.1 * i, {1: 1.0 + i})[1] == 0.0     # too few samples yet
-    assert acc.update(0.4, {2: 1.0}) == {2: 0.0}              # track 1 is gone
-    assert acc.update(0.5, {2: None}) == {2: 0.0}
+    for i in range(10):                   # steady for 0.9 s
+        result = acc.update(0.1 * i, {1: (5.0, 0.3)})[1]
+        if i < 8:                         # less than 0.8 window: no estimate yet
+            assert result == (0.0, math.inf)
+    for k in range(1, 11):                # then the gap closes faster by 3 m/s^2
+        a, sigma = acc.update(0.9 + 0.1 * k, {1: (5.0 + 0.3 * k, 0.4)})[1]
+    assert a == pytest.approx(3.0)
+    assert sigma == pytest.approx(math.hypot(0.4, 0.3) / 1.0)
+
+
+def test_closing_acceleration_sigma_floor_limit_and_forgetting():
+    acc = estimator()
+    for i in range(11):
+        a, sigma = acc.update(0.1 * i, {1: (30.0 * i, 0.0)})[1]
+    assert a == 10.0 and sigma == 0.2               # clamped; floor
+    assert acc.update(1.1, {2: (1.0, 0.1)}) == {2: (0.0, math.inf)}    # track 1 gone
+    assert acc.update(1.2, {2: None}) == {2: (0.0, math.inf)}
     assert acc._tracks == {}
 
 
 def test_default_frame_holds_level_while_danger_flickers():
     evaluator = DangerEvaluator(DangerConfig().validate())
-    near = TrackedObject(3, 'Car', 10.0, 0.0, velocity_longitudinal_mps=-4.0)   # TTC 2.5
+    near = TrackedObject(3, 'Car', 10.0, 0.0, velocity_longitudinal_mps=-4.0)   # TTC 2.5 s
     levels = []
     for i in range(6):
         objects = [near] if i % 2 == 0 else []

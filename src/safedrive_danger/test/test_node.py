@@ -88,28 +88,66 @@ def test_danger_every_frame_and_invalid_when_inputs_are_stale(graph):
         assert frame.valid and frame.invalid_reason == ''
         assert frame.header.frame_id == 'base_link'
         assert frame.profile == 'default' and frame.ego_speed_mps == 10.0
+        assert frame.ego_speed_valid
+        # 2011 stamps, node clock today: judged between the inputs only, and said so.
+        assert [c.split(':')[0] for c in frame.skipped_criteria] == ['node_clock_freshness']
         assert frame.max_danger_track_id == 42 and frame.max_danger == 10.0
         assert frame.haptic_level == Danger.LEVEL_EBA
         assert [o.track_id for o in frame.objects] == [42, 7, 9]
         assert frame.objects[0].ttc_s == pytest.approx(1.0)
+        assert frame.objects[0].in_path and frame.objects[0].closing_speed_mps == 10.0
+        assert frame.objects[0].time_to_impact_s == pytest.approx(1.0)
         assert frame.objects[1].danger == 0.0          # tentative: not evaluated
         assert frame.objects[2].danger == 0.0          # NaN position: ignored, no crash
         graph.wait_for(lambda m: at(m, t0 + 400_000_000), 'for the fifth frame')
 
-        # Tracks 2 s after the newest speed: stale on the data clock.
+        # Tracks 2 s after the newest speed: no ego speed, yet relative motion decides.
         stale_ns = t0 + 2_400_000_000
         graph.publish_tracks(stale_ns, [closing])
-        stale = graph.wait_for(lambda m: at(m, stale_ns), 'for the stale frame')
-        assert not stale.valid and 'older than the tracks' in stale.invalid_reason
-        assert stale.haptic_level == 0 and stale.objects == []
-        node.wait_for_line('danger INVALID: ego speed', timeout=TIMEOUT_S)
+        degraded = graph.wait_for(lambda m: at(m, stale_ns), 'for the degraded frame')
+        assert degraded.valid and not degraded.ego_speed_valid
+        assert degraded.ego_speed_mps == 0.0
+        assert degraded.haptic_level == Danger.LEVEL_EBA       # 10 m, closing at 10 m/s
+        skipped = [c.split(':')[0] for c in degraded.skipped_criteria]
+        assert skipped[0] == 'ego_speed' and 'older than the tracks' in \
+            degraded.skipped_criteria[0]
+        assert {'headway', 'standstill', 'lead_stop'} <= set(skipped)
+        node.wait_for_line('danger DEGRADED (no ego speed)', timeout=TIMEOUT_S)
+        # An implausible speed is refused, not used.
+        graph.publish_twist(stale_ns, 300.0)
+        refused_ns = stale_ns + 100_000_000
+        graph.publish_tracks(refused_ns, [closing])
+        refused = graph.wait_for(lambda m: at(m, refused_ns), 'after a 300 m/s twist')
+        assert not refused.ego_speed_valid
+        node.wait_for_line('implausible', timeout=TIMEOUT_S)
 
         # Tracks stop: the watchdog publishes invalid frames on the data clock.
         silent = graph.wait_for(lambda m: 'no tracks for' in m.invalid_reason,
                                 'after the tracks stopped')
         assert not silent.valid and stamp_to_ns(silent.header.stamp) > stale_ns
+        assert silent.header.frame_id == 'base_link'
         node.wait_for_line('danger INVALID: no tracks for', timeout=TIMEOUT_S)
         assert node.process.poll() is None
+
+
+def test_tracks_behind_the_node_clock_are_stale(graph):
+    with ManagedProcess([venv_script('safedrive-danger')]) as node:
+        node.wait_for_line('ready', timeout=TIMEOUT_S)
+        graph.wait_connected()
+        now_ns = time.time_ns()
+        old_ns = now_ns - 5_000_000_000          # 5 s behind a live clock
+        deadline = time.monotonic() + TIMEOUT_S
+        while time.monotonic() < deadline and not any(at(m, old_ns)
+                                                      for m in graph.received):
+            graph.publish_tracks(old_ns, [track(1, 10.0, 0.0, -10.0)])
+            time.sleep(0.2)
+        stale = graph.wait_for(lambda m: at(m, old_ns), 'for the old tracks')
+        assert not stale.valid and 'older than the node clock' in stale.invalid_reason
+        fresh_ns = time.time_ns()
+        graph.publish_tracks(fresh_ns, [track(1, 10.0, 0.0, -10.0)])
+        fresh = graph.wait_for(lambda m: at(m, fresh_ns), 'for fresh tracks')
+        assert fresh.valid and not fresh.ego_speed_valid and fresh.skipped_criteria
+        assert fresh.haptic_level == Danger.LEVEL_EBA
 
 
 def test_bad_parameter_stops_the_node_with_a_clear_message():

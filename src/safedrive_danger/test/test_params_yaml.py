@@ -18,5 +18,6 @@ def test_params_yaml_parses_to_the_defaults():
     for name, default, _, _ in parameter_fields():
         assert values.pop(name) == default, name
     assert values.pop('vulnerability') == DangerConfig().vulnerability
+    assert values.pop('class_width_m') == DangerConfig().class_width_m
     assert values == {name: default for name, default, _ in NODE_PARAMETERS}
     assert values['fallback_ego_speed_mps'] < 0       # never shipped enabled
