@@ -1,0 +1,24 @@
+from setuptools import setup
+
+PACKAGE = 'safedrive_viz'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=[PACKAGE],
+    data_files=[
+        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
+        (f'share/{PACKAGE}', ['package.xml']),
+    ],
+    install_requires=['setuptools', 'numpy'],
+    zip_safe=True,
+    maintainer='safedrive developers',
+    maintainer_email='safedrive@example.org',
+    description='Image overlays, 3D markers and the camera TF of the safedrive graph',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'safedrive-viz = safedrive_viz.node:main',
+        ],
+    },
+)
