@@ -122,8 +122,8 @@ class AtomicBagWriter:
         self._writer.set_custom_data(key, str(value))
 
     def add_topic(self, topic, msgtype, qos_profiles=None):
-        """Add a topic once; qos_profiles: the rclpy QoS its publishers offer (one or a
-        list, as rosbag2 stores them), default publisher_qos()."""
+        """Add a topic once; qos_profiles: the QoS its publishers offer (one or a list of
+        rclpy QoSProfile or rosbags Qos, as rosbag2 stores them), default publisher_qos()."""
         if topic not in self._connections:
             if qos_profiles is None:
                 qos_profiles = [publisher_qos(msgtype, topic)]
@@ -131,7 +131,8 @@ class AtomicBagWriter:
                 qos_profiles = [qos_profiles]
             self._connections[topic] = self._writer.add_connection(
                 topic, msgtype, typestore=typestore(), serialization_format='cdr',
-                offered_qos_profiles=[to_bag_qos(p) for p in qos_profiles])
+                offered_qos_profiles=[p if isinstance(p, Qos) else to_bag_qos(p)
+                                      for p in qos_profiles])
             self.counts[topic] = 0
         return self._connections[topic]
 
@@ -155,3 +156,30 @@ class AtomicBagWriter:
             self._writer.abort()
         finally:
             shutil.rmtree(self._staging, ignore_errors=True)
+
+
+def filtered_copy(source, target, exclude):
+    """Copy bag `source` to `target` without the topics in `exclude` (MCAP, offered QoS
+    and custom data kept); returns {topic: messages copied}."""
+    from rosbags.rosbag2 import Reader
+    from safedrive_bag_tools.ros_types import ensure_type
+    import yaml
+
+    exclude = set(exclude)
+    metadata = yaml.safe_load((Path(source) / 'metadata.yaml').read_text())
+    custom = metadata.get('rosbag2_bagfile_information', {}).get('custom_data') or {}
+    with Reader(source) as reader:
+        missing = sorted(exclude - {c.topic for c in reader.connections})
+        if missing:
+            raise ValueError(f'{source}: no topic {", ".join(missing)} to leave out')
+        kept = [c for c in reader.connections if c.topic not in exclude]
+        with AtomicBagWriter(target, overwrite=True) as bag:
+            for key, value in custom.items():
+                bag.set_custom_data(key, value)
+            for connection in kept:
+                ensure_type(connection.msgtype)
+                bag.add_topic(connection.topic, connection.msgtype,
+                              list(connection.ext.offered_qos_profiles) or None)
+            for connection, stamp, data in reader.messages(connections=kept):
+                bag.write(connection.topic, connection.msgtype, stamp, data)
+    return dict(bag.counts)

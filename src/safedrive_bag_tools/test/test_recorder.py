@@ -132,3 +132,22 @@ def test_offered_qos_is_the_publishers_even_when_it_came_after_the_subscription(
     [offered] = connection.ext.offered_qos_profiles
     assert (offered.reliability.name, offered.durability.name) == (
         'RELIABLE', 'TRANSIENT_LOCAL')
+
+
+def test_filtered_copy_leaves_topics_out_and_keeps_the_rest(bag_0002, tmp_path):
+    from safedrive_bag_tools.bagio import filtered_copy
+
+    played, types = bag_messages(bag_0002)
+    counts = filtered_copy(bag_0002, tmp_path / 'copy', ['/vehicle/twist'])
+    copied, copied_types = bag_messages(tmp_path / 'copy')
+    assert copied == {t: m for t, m in played.items() if t != '/vehicle/twist'}
+    assert counts == {t: len(m) for t, m in copied.items()}
+    with Reader(bag_0002) as source, Reader(tmp_path / 'copy') as copy:
+        qos = {c.topic: c.ext.offered_qos_profiles for c in source.connections}
+        assert {c.topic: c.ext.offered_qos_profiles for c in copy.connections} == {
+            t: q for t, q in qos.items() if t != '/vehicle/twist'}
+    metadata = yaml.safe_load((tmp_path / 'copy' / 'metadata.yaml').read_text())
+    assert 'safedrive.ego_speed_source' in metadata['rosbag2_bagfile_information'][
+        'custom_data']
+    with pytest.raises(ValueError, match='no topic /nope to leave out'):
+        filtered_copy(bag_0002, tmp_path / 'copy2', ['/nope'])
