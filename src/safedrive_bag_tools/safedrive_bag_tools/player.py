@@ -329,15 +329,27 @@ def play_bag(bag_path, options=None, stop_event=None, node_name='safedrive_playe
             rclpy.try_shutdown()
 
 
+def _positive(text):
+    """argparse type: a number > 0 (so --rate 0 stops before any node is made)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f'{text} must be > 0')
+    return value
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog='safedrive-play', description='Publish a rosbag2 bag (MCAP or sqlite3) with its '
         'original timing; serialized messages go to the publishers unchanged.')
     parser.add_argument('bag', help='bag folder (with metadata.yaml)')
-    parser.add_argument('--rate', type=float, default=1.0, help='time scale (default 1)')
+    parser.add_argument('--rate', type=_positive, default=1.0,
+                        help='time scale, > 0 (default 1)')
     parser.add_argument('--loop', action='store_true', help='start again at the end')
     parser.add_argument('--start', type=float, default=0.0, metavar='S',
-                        help='skip the first S seconds of the bag')
+                        help='skip the first S seconds of the bag (an error beyond its end)')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', help='play only these')
     parser.add_argument('--exclude', nargs='+', default=[], metavar='TOPIC',
                         help='never play these (e.g. /vehicle/twist when the graph '

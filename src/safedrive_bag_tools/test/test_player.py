@@ -256,3 +256,10 @@ def test_excluded_topics_are_not_played_and_tf_static_is_latched(bag_0002, liste
     assert got == [expected['/tf_static'][0][1]], player.output()
     assert not listener.received['/vehicle/twist']
     assert '/vehicle/twist' not in player.output() and '/camera/camera_info' in player.output()
+
+
+@pytest.mark.parametrize('rate', ['0', '-1', 'nan'])
+def test_a_rate_not_above_zero_is_refused_before_any_node(bag_0002, rate):
+    with play(bag_0002, '--rate', rate) as player:
+        assert player.process.wait(30) == 2
+    assert f'argument --rate: {rate} must be > 0' in player.output()
