@@ -14,8 +14,10 @@ ranging:
     row_std_px: 8.0                #   contact row vs the frame's horizon (within-frame std)
     box_edge_std_px: 2.0           #   pixel noise of a box edge (size cues)
     robust_scale: 2.5
-    class_switch_penalty: 2.0
+    class_switch_penalty: 6.0
     sigma_scale: 0.8               # sigma calibration (README)
+    cut_off_sigma_factor: 1.15     #   ... times this for bottom-cut boxes
+    truncated_sigma_factor: 2.5    #   ... and this for side-truncated ones
     longitudinal_std_floor_m: 0.15
     lateral_std_floor_m: 0.15
     estimate_pitch: true

@@ -59,6 +59,10 @@ CUE_BITS = (CUE_ROAD, CUE_HEIGHT, CUE_WIDTH, CUE_TOP)
 
 METHODS = ('fused', 'road_plane')
 VEHICLE_HYPOTHESES = ('Car', 'Van', 'Truck')
+# Cheaper class switches, as a share of class_switch_penalty: a detector's "Truck" is
+# COCO's truck, which also fires on vans and pickups (safedrive_detect's class map), so a
+# Truck box that fits a van is likely one.
+SWITCH_PENALTY_SHARE = {('Truck', 'Van'): 1 / 6, ('Truck', 'Car'): 2 / 3}
 # Invalid-box reasons, for the node's once-per-kind log line.
 INVALID_NOT_FINITE = 'not finite'
 INVALID_EMPTY = 'empty (x2 <= x1 or y2 <= y1)'
@@ -83,10 +87,16 @@ class RangingConfig:
     row_std_px: float = 8.0
     box_edge_std_px: float = 2.0        # pixel noise of one box edge (size cues)
     robust_scale: float = 2.5           # Cauchy scale of the cue re-weighting [sigma]
-    class_switch_penalty: float = 2.0   # chi^2 cost of trying another vehicle prior
+    class_switch_penalty: float = 6.0   # chi^2 cost of trying another vehicle prior
+    width_class_max_tan: float = 0.1    # the width is class evidence this near the axis
     # Calibration of the reported sigma (fitted on the even tracking sequences): a factor
     # on the cues' sigma, and a floor on longitudinal and lateral.
     sigma_scale: float = 0.8
+    # ... times these where the box is cut: the 68th percentile of |error| / sigma on the
+    # even tracking sequences was 1.1 (bottom) and 1.8-3.5 (side: the visible part's bottom
+    # is not the near face's).
+    cut_off_sigma_factor: float = 1.15
+    truncated_sigma_factor: float = 2.5
     longitudinal_std_floor_m: float = 0.15
     lateral_std_floor_m: float = 0.15
     outside_tolerance: float = 1.0      # box edge beyond the image by this share of it
@@ -96,7 +106,8 @@ class RangingConfig:
         if self.method not in METHODS:
             raise ValueError(f'method {self.method!r}; expected one of {METHODS}')
         for name in ('max_range_m', 'road_height_std_m', 'road_grade_std_rad',
-                     'box_edge_std_px', 'row_std_px', 'robust_scale', 'sigma_scale'):
+                     'box_edge_std_px', 'row_std_px', 'robust_scale', 'sigma_scale',
+                     'cut_off_sigma_factor', 'truncated_sigma_factor'):
             if not getattr(self, name) > 0:
                 raise ValueError(f'{name} = {getattr(self, name)}; expected > 0')
         for name in ('cut_off_margin_px', 'side_margin_px', 'class_switch_penalty',
@@ -211,13 +222,20 @@ def range_boxes(camera, boxes, class_names, config=RangingConfig(), horizon_offs
     right = camera.ray_depth_to_vehicle(np.column_stack([x2, y2]), depth)[:, :2]
     width_prior = np.array([p.width_m for p in _priors_of(class_used, config)])
     lateral = near_face_lateral(left[:, 1], right[:, 1], width_prior, camera.center_vehicle[1])
+    # A box far wider than its class seen from this bearing: a side faces us (crossing,
+    # parked across), whose centre is the box's middle, not a rear face at its outer edge.
+    side_on = _side_on(camera, geometry, depth, class_used, config)
+    lateral = np.where(side_on, (left[:, 1] + right[:, 1]) / 2, lateral)
     lateral = np.where(cut['left'] & ~cut['right'], right[:, 1] + width_prior / 2, lateral)
     lateral = np.where(cut['right'] & ~cut['left'], left[:, 1] - width_prior / 2, lateral)
     longitudinal = (left[:, 0] + right[:, 0]) / 2
     status[(status == STATUS_OK) & (longitudinal > config.max_range_m)] = \
         STATUS_BEYOND_MAX_RANGE
 
-    lon_std, lat_std = _sigmas(camera, geometry, depth, log_std, cut, width_prior, config)
+    factor = np.where(cut['left'] | cut['right'], config.truncated_sigma_factor,
+                      np.where(cut['bottom'], config.cut_off_sigma_factor, 1.0))
+    lon_std, lat_std = _sigmas(camera, geometry, depth, log_std * factor, cut, width_prior,
+                               config)
     with np.errstate(invalid='ignore'):
         width = np.where(side, width_prior, (x2 - x1) * depth / camera.K[0, 0])
     width[~ranged] = np.nan
@@ -228,6 +246,20 @@ def range_boxes(camera, boxes, class_names, config=RangingConfig(), horizon_offs
                          longitudinal_std_m=lon_std, lateral_std_m=lat_std, width_m=width,
                          cues_used=cues, class_used=class_used, unknown_classes=unknown,
                          invalid_reasons=geometry['reasons'])
+
+
+def _side_on(camera, geometry, depth, class_used, config):
+    x1, _, x2, _ = geometry['clipped'].T
+    fx, cx = camera.K[0, 0], camera.K[0, 2]
+    straddles = (x1 - cx) * (x2 - cx) < 0
+    tan_bearing = np.where(straddles, 0.0, np.minimum(np.abs(x1 - cx), np.abs(x2 - cx)) / fx)
+    priors = _priors_of(class_used, config)
+    expected = np.array([p.width_at(t) + 2 * p.width_std_at(t)
+                         for p, t in zip(priors, tan_bearing)])
+    with np.errstate(invalid='ignore'):
+        measured = (x2 - x1) * depth / fx
+    cut = geometry['cut']
+    return (measured > expected) & ~cut['left'] & ~cut['right']
 
 
 def _priors_of(names, config):
@@ -295,12 +327,14 @@ def _size_cues(camera, geometry, priors, config):
     with np.errstate(divide='ignore', invalid='ignore'):
         width_l = np.log(fx * w / width_px)
         width_s = np.hypot(w_std / w, np.sqrt(2) * edge / width_px)
-    # The width only where the box has no height cue (bottom cut off): a box's width holds
-    # a side of unknown length (cars at an angle, turning, parked across), a heavy tail that
-    # made the fused estimate worse than the height cue alone on the even tracking
-    # sequences (30-40 m: RMSE 4.9 m against 3.4 m).
-    width_l[~valid | cut['left'] | cut['right'] | ~cut['bottom']] = np.nan
-
+    width_l[~valid | cut['left'] | cut['right']] = np.nan
+    # In the depth only where the box has no height cue (bottom cut off): a box's width
+    # holds a side of unknown length (cars at an angle, turning, parked across), a heavy
+    # tail that made the fused estimate worse than the height cue alone on the even
+    # tracking sequences (30-40 m: RMSE 4.9 m against 3.4 m). Near the axis it still tells
+    # a van from a truck: class evidence (see _fuse_with_hypotheses).
+    class_width = np.where(tan_bearing < config.width_class_max_tan, width_l, np.nan)
+    width_l = np.where(cut['bottom'], width_l, np.nan)
     # Top: the top row's ray reaches the object's height (only for bottom-cut boxes of
     # classes taller than the camera; a lower roof's box top is its far edge).
     z0 = camera.center_vehicle[2]
@@ -314,7 +348,7 @@ def _size_cues(camera, geometry, priors, config):
         top_s = np.hypot(h_std / np.abs(h - z0), np.abs(dz_per_row / dz) * edge)
     usable = valid & cut['bottom'] & ~cut['top'] & (h - z0 > 0.3) & (top_d > 0)
     top_l[~usable] = np.nan
-    return (height_l, height_s), (width_l, width_s), (top_l, top_s)
+    return (height_l, height_s), (width_l, width_s), (top_l, top_s), (class_width, width_s)
 
 
 def _fuse_with_hypotheses(camera, geometry, priors, class_names, known, road_cue, config):
@@ -332,12 +366,18 @@ def _fuse_with_hypotheses(camera, geometry, priors, class_names, known, road_cue
                 continue
             trial = [config.class_priors.get(hypothesis, priors[i]) if switch[i] else priors[i]
                      for i in range(n)]
-            penalty = np.where(switch, config.class_switch_penalty, np.inf)
-        height, width, top = _size_cues(camera, geometry, trial, config)
+            share = np.array([SWITCH_PENALTY_SHARE.get((name, hypothesis), 1.0)
+                              for name in class_names])
+            penalty = np.where(switch, config.class_switch_penalty * share, np.inf)
+        height, width, top, class_width = _size_cues(camera, geometry, trial, config)
         cues = np.column_stack([road_cue[0], height[0], width[0], top[0]])
         sigmas = np.column_stack([road_cue[1], height[1], width[1], top[1]])
         log_depth, log_std, chi2, used = robust_fuse(cues, sigmas, config.robust_scale)
-        cost = chi2 + penalty
+        # How well the box's width fits this class at the fused depth (Cauchy loss).
+        with np.errstate(invalid='ignore'):
+            r2 = ((class_width[0] - log_depth) / class_width[1]) ** 2
+        scale2 = config.robust_scale ** 2
+        cost = chi2 + np.nan_to_num(scale2 * np.log1p(r2 / scale2)) + penalty
         if best is None:
             best = {'cost': cost, 'log_depth': log_depth, 'log_std': log_std, 'used': used,
                     'height': np.exp(height[0]), 'class': list(class_names)}

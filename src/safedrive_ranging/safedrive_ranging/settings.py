@@ -48,6 +48,10 @@ PARAMETERS = (
      'fused: chi^2 cost of ranging a vehicle with another vehicle prior'),
     ('sigma_scale', CONFIG.sigma_scale,
      'factor on the cue-derived sigma (calibration, see README)'),
+    ('cut_off_sigma_factor', CONFIG.cut_off_sigma_factor,
+     'sigma factor for boxes cut off at the bottom (calibration)'),
+    ('truncated_sigma_factor', CONFIG.truncated_sigma_factor,
+     'sigma factor for boxes truncated at an image side (calibration)'),
     ('longitudinal_std_floor_m', CONFIG.longitudinal_std_floor_m,
      'smallest reported longitudinal sigma [m]'),
     ('lateral_std_floor_m', CONFIG.lateral_std_floor_m,
@@ -65,6 +69,7 @@ NODE_NAME = 'ranging'
 CONFIG_FIELDS = ('method', 'max_range_m', 'cut_off_margin_px', 'side_margin_px',
                  'road_height_std_m', 'road_grade_std_rad', 'row_std_px', 'box_edge_std_px',
                  'robust_scale', 'class_switch_penalty', 'sigma_scale',
+                 'cut_off_sigma_factor', 'truncated_sigma_factor',
                  'longitudinal_std_floor_m', 'lateral_std_floor_m')
 
 
