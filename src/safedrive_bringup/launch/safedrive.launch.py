@@ -24,6 +24,10 @@ def generate_launch_description():
         params = [os.path.join(get_package_share_directory(package), 'config', 'params.yaml')]
         if name == 'haptics':
             params.append({'port': LaunchConfiguration('haptics_port')})
+        # respawn as in config/graph.yaml: the haptic device shows the fault pattern
+        # until the graph is whole again. ros2 launch stops nodes with SIGINT on Ctrl-C,
+        # which the haptics node takes as the clean stop (device off).
         actions.append(Node(package=package, executable=executable, name=name,
-                            parameters=params, output='screen'))
+                            parameters=params, output='screen',
+                            respawn=True, respawn_delay=1.0))
     return LaunchDescription(actions)

@@ -7,13 +7,18 @@ processes:
     params: safedrive_detect/config/params.yaml   # <package>/<path in its share folder>
     parameters: {threads: 2}     # overrides, passed as -p name:=value
     remappings: {camera/image_raw: /kitti/image}  # passed as -r from:=to
+    respawn: true                # start it again when it exits (ROS launch's respawn)
+    respawn_delay: 1.0           # seconds to wait before that (default 0)
+    respawn_max_retries: -1      # how many respawns at most; -1 (default): no limit
   - name: haptics_sim
     command: [safedrive-haptics-sim, --link, '${OUT}/haptics.pty']  # any other process
     ready_line: 'PTY'            # wait for this output line before starting the next
     required: false              # its exit does not stop the graph (default true)
 ```
 `${NAME}` is replaced from the variables given to the launcher (--var NAME=VALUE), then
-the file's own `variables:` defaults, then the environment.
+the file's own `variables:` defaults, then the environment. A required process that exits
+for good (no respawn, or none left) stops the graph; see launcher.py for what the haptic
+device shows meanwhile.
 """
 from dataclasses import dataclass, field
 import os
@@ -38,6 +43,9 @@ class ProcessSpec:
     ready_timeout_s: float = 60.0
     required: bool = True
     extra_env: dict = field(default_factory=dict)
+    respawn: bool = False
+    respawn_delay_s: float = 0.0
+    respawn_max_retries: int = -1
 
 
 def _substitute(text, variables):
@@ -109,8 +117,19 @@ def process_spec(entry, index, variables):
             argv += ['-p', f'{key}:={_ros_value(value)}']
         for source, target in (entry.get('remappings') or {}).items():
             argv += ['-r', f'{source}:={_substitute(target, variables)}']
+    respawn = entry.get('respawn', False)
+    delay = entry.get('respawn_delay', 0.0)
+    retries = entry.get('respawn_max_retries', -1)
+    if not isinstance(respawn, bool):
+        raise GraphConfigError(f'{where}: respawn {respawn!r}: expected true or false')
+    if isinstance(delay, bool) or not isinstance(delay, (int, float)) or not delay >= 0:
+        raise GraphConfigError(f'{where}: respawn_delay {delay!r}: expected seconds >= 0')
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < -1:
+        raise GraphConfigError(f'{where}: respawn_max_retries {retries!r}: expected an '
+                               'integer >= 0, or -1 for no limit')
     return ProcessSpec(
-        name=name, argv=argv,
+        name=name, argv=argv, respawn=respawn, respawn_delay_s=float(delay),
+        respawn_max_retries=retries,
         ready_line=_substitute(entry.get('ready_line', ''), variables),
         ready_timeout_s=float(entry.get('ready_timeout_s', 60.0)),
         required=bool(entry.get('required', True)),

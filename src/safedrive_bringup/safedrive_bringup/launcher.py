@@ -1,11 +1,29 @@
 """safedrive-launch: start the graph's processes, prefix their logs, stop them together.
 
-Each node runs as its own OS process with its parameters file. Ctrl-C (SIGINT) or SIGTERM
-stops all of them (SIGINT, then SIGTERM, then SIGKILL after grace periods). When a
-required process exits, the launcher says which one and with what code, stops the rest
-and exits with that code (0 stays 0).
+Each node runs as its own OS process (its own session and process group) with its
+parameters file.
+
+Stopping, and what the haptic device shows:
+- Ctrl-C (SIGINT) or SIGTERM to the launcher is the user's clean stop of the whole
+  system: every process gets SIGINT (then SIGTERM, then SIGKILL after grace periods),
+  and the haptics node switches the device off.
+- A process that exits by itself: with `respawn: true` (ROS launch's convention) it is
+  started again after `respawn_delay` seconds, at most `respawn_max_retries` times
+  (-1: no limit); meanwhile the haptics node, whose input is stale, keeps the device in
+  the fault pattern F until the graph is whole again. Without respawn (or when retries
+  run out) a required process's exit stops the rest with SIGTERM, never SIGINT, so the
+  haptics node leaves the device in F; the launcher exits with that process's code.
+- The children die with the launcher, even on SIGKILL: each is started with
+  PR_SET_PDEATHSIG = SIGTERM (Linux), so they stop as after a crash (device in F). The
+  kernel sends it when the thread that started the child ends: start and supervise from
+  one long-lived thread (main() does all of it in the main thread).
+
+Exit codes: a process killed by signal N is reported as "killed by signal N (SIGxxx)" and
+counts as code 128 + N (the shell's convention); the launcher exits with the code of the
+process whose exit stopped the graph, 0 after a clean stop, 1 if the graph did not start.
 """
 import argparse
+import ctypes
 import os
 import signal
 import subprocess
@@ -16,6 +34,37 @@ import time
 from safedrive_bringup.graph_config import GraphConfigError, load_graph
 from safedrive_common.env import run_environment
 
+PR_SET_PDEATHSIG = 1
+try:
+    _PRCTL = ctypes.CDLL(None, use_errno=True).prctl
+except (OSError, AttributeError):        # not Linux: no parent-death signal
+    _PRCTL = None
+
+
+def _die_with_parent(parent_pid):
+    """preexec_fn: the child gets SIGTERM when the launcher dies (even by SIGKILL)."""
+    def setup():
+        if _PRCTL is not None:
+            _PRCTL(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+        if os.getppid() != parent_pid:       # the launcher died before prctl took effect
+            os.kill(os.getpid(), signal.SIGTERM)
+    return setup
+
+
+def exit_code(returncode):
+    """Popen's returncode (-N when killed by signal N) as a shell-style exit code."""
+    return 128 - returncode if returncode < 0 else returncode
+
+
+def describe_exit(returncode):
+    if returncode < 0:
+        try:
+            name = signal.Signals(-returncode).name
+        except ValueError:
+            name = 'unknown signal'
+        return f'was killed by signal {-returncode} ({name})'
+    return f'exited with code {returncode}'
+
 
 class Launcher:
     """Supervises a list of ProcessSpecs."""
@@ -25,17 +74,21 @@ class Launcher:
         self.env = run_environment(env)
         self.output = output or sys.stdout
         self.log_dir = log_dir
-        self.children = {}            # name -> Popen
+        self.children = {}            # name -> Popen (the current one after a respawn)
         self._ready = {}              # name -> Event set when ready_line was seen
         self._lock = threading.Lock()
-        self.exit_codes = {}
+        self.exit_codes = {}          # name -> shell-style code of its final exit
+        self.respawns = {}            # name -> how many times it was started again
+        self._respawn_at = {}         # name -> monotonic time of the pending respawn
+        self._specs = {s.name: s for s in self.specs}
 
     def say(self, text):
         with self._lock:
             print(f'[launch] {text}', file=self.output, flush=True)
 
     def _pump(self, spec, process, ready):
-        log = open(os.path.join(self.log_dir, f'{spec.name}.log'), 'w') \
+        mode = 'a' if self.respawns.get(spec.name) else 'w'    # a respawn appends
+        log = open(os.path.join(self.log_dir, f'{spec.name}.log'), mode) \
             if self.log_dir else None
         width = max(len(s.name) for s in self.specs)
         for line in process.stdout:
@@ -50,20 +103,25 @@ class Launcher:
         if log:
             log.close()
 
+    def _spawn(self, spec):
+        env = dict(self.env, **spec.extra_env)
+        process = subprocess.Popen(
+            spec.argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL, text=True, bufsize=1, start_new_session=True,
+            preexec_fn=_die_with_parent(os.getpid()))
+        ready = threading.Event()
+        self.children[spec.name] = process
+        self._ready[spec.name] = ready
+        threading.Thread(target=self._pump, args=(spec, process, ready),
+                         daemon=True).start()
+        return process, ready
+
     def start(self):
         """Start the processes in order; wait for each one's ready_line if it has one."""
         if self.log_dir:
             os.makedirs(self.log_dir, exist_ok=True)
         for spec in self.specs:
-            env = dict(self.env, **spec.extra_env)
-            process = subprocess.Popen(
-                spec.argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                stdin=subprocess.DEVNULL, text=True, bufsize=1, start_new_session=True)
-            ready = threading.Event()
-            self.children[spec.name] = process
-            self._ready[spec.name] = ready
-            threading.Thread(target=self._pump, args=(spec, process, ready),
-                             daemon=True).start()
+            process, ready = self._spawn(spec)
             self.say(f'started {spec.name} (pid {process.pid}): {" ".join(spec.argv)}')
             if spec.ready_line:
                 deadline = time.monotonic() + spec.ready_timeout_s
@@ -74,28 +132,70 @@ class Launcher:
                         return False
         return True
 
+    def _respawn_due(self, now):
+        for name, at in list(self._respawn_at.items()):
+            if now >= at:
+                del self._respawn_at[name]
+                self.respawns[name] = self.respawns.get(name, 0) + 1
+                process, _ = self._spawn(self._specs[name])
+                self.say(f'respawned {name} (pid {process.pid}), '
+                         f'respawn {self.respawns[name]}')
+
+    def _on_exit(self, name, returncode, now):
+        """A child ended by itself: schedule its respawn, or record its final exit.
+
+        Returns True when the exit is final.
+        """
+        spec = self._specs[name]
+        retries = self.respawns.get(name, 0)
+        if spec.respawn and (spec.respawn_max_retries < 0
+                             or retries < spec.respawn_max_retries):
+            self._respawn_at[name] = now + spec.respawn_delay_s
+            self.say(f'{name} {describe_exit(returncode)}: respawning in '
+                     f'{spec.respawn_delay_s:g} s (the haptic device shows the fault '
+                     'pattern until the graph is whole again)')
+            return False
+        self.exit_codes[name] = exit_code(returncode)
+        if spec.respawn:
+            self.say(f'{name} {describe_exit(returncode)}; no respawn left '
+                     f'({spec.respawn_max_retries} used)')
+        return True
+
     def first_exit(self, timeout_s=None):
-        """Block until a required process exits; return (name, code) or None on timeout."""
+        """Supervise until a required process exits for good; (name, code) or None.
+
+        Respawns whoever has `respawn` meanwhile. The code is shell-style (128 + N for a
+        process killed by signal N).
+        """
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
-        required = {s.name for s in self.specs if s.required}
         while True:   # looks at least once, also with timeout_s=0
-            for name, process in self.children.items():
-                code = process.poll()
-                if code is not None and name not in self.exit_codes:
-                    self.exit_codes[name] = code
-                    if name in required:
-                        return name, code
-                    self.say(f'{name} exited with code {code} (not required)')
+            now = time.monotonic()
+            self._respawn_due(now)
+            for name, process in list(self.children.items()):
+                if name in self.exit_codes or name in self._respawn_at:
+                    continue
+                returncode = process.poll()
+                if returncode is None or not self._on_exit(name, returncode, now):
+                    continue
+                if self._specs[name].required:
+                    return name, self.exit_codes[name]
+                self.say(f'{name} {describe_exit(returncode)} (not required)')
             if deadline is not None and time.monotonic() >= deadline:
                 return None
             time.sleep(0.1)
 
-    def stop(self, grace_s=8.0):
-        """SIGINT all, then SIGTERM, then SIGKILL whoever is left; in reverse start order."""
+    def stop(self, grace_s=8.0, clean=True):
+        """Stop everyone still running, in reverse start order.
+
+        clean (the user's stop of the whole system): SIGINT, then SIGTERM, then SIGKILL.
+        Not clean (a process died): SIGTERM, then SIGKILL; never SIGINT, which would tell
+        the haptics node to switch the device off as if all were well.
+        """
+        self._respawn_at.clear()
         running = [(n, p) for n, p in reversed(list(self.children.items()))
                    if p.poll() is None]
-        for sig, wait_s in ((signal.SIGINT, grace_s), (signal.SIGTERM, 3.0),
-                            (signal.SIGKILL, 2.0)):
+        steps = ((signal.SIGINT, grace_s), (signal.SIGTERM, 3.0), (signal.SIGKILL, 2.0))
+        for sig, wait_s in steps if clean else steps[1:]:
             if not running:
                 break
             for _, process in running:
@@ -111,7 +211,8 @@ class Launcher:
                 self.say(f'still running after {signal.Signals(sig).name}: '
                          f'{", ".join(n for n, _ in running)}')
         for name, process in self.children.items():
-            self.exit_codes.setdefault(name, process.poll())
+            code = process.poll()
+            self.exit_codes.setdefault(name, None if code is None else exit_code(code))
 
 
 def parse_variables(pairs):
@@ -151,19 +252,23 @@ def main(argv=None):
     signal.signal(signal.SIGINT, request_stop)
     signal.signal(signal.SIGTERM, request_stop)
     code = 0
+    clean = True
     if not launcher.start():
-        code = 1
+        code, clean = 1, False
     else:
         launcher.say(f'all {len(specs)} processes started; Ctrl-C stops them')
         while not stop_requested.is_set():
             finished = launcher.first_exit(timeout_s=0.2)
             if finished:
                 name, code = finished
-                launcher.say(f'{name} exited with code {code}: stopping the others')
+                clean = False
+                launcher.say(f'{name} {describe_exit(launcher.children[name].returncode)}: '
+                             'stopping the others (SIGTERM: the haptic device stays in the '
+                             'fault pattern)')
                 break
     if received:
-        launcher.say(f'{received[0]} received: stopping all processes')
-    launcher.stop()
+        launcher.say(f'{received[0]} received: stopping all processes (clean stop)')
+    launcher.stop(clean=clean)
     launcher.say('stopped: ' + ', '.join(f'{n}={c}' for n, c in launcher.exit_codes.items()))
     return code
 

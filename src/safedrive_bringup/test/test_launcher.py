@@ -30,13 +30,17 @@ def py(code):
 
 def test_shipped_graph_resolves_every_node_and_params_file():
     specs = load_graph(PACKAGE / 'config' / 'graph.yaml', {'HAPTICS_PORT': '/tmp/x'})
-    assert [s.name for s in specs] == ['detect', 'ranging', 'tracker', 'danger', 'haptics']
-    for spec in specs:
+    names = [s.name for s in specs]
+    assert names[:5] == ['detect', 'ranging', 'tracker', 'danger', 'haptics'], names
+    for index, spec in enumerate(specs):
         assert Path(spec.argv[0]).is_file(), spec.argv[0]
-        params = spec.argv[spec.argv.index('--params-file') + 1]
-        assert Path(params).is_file(), params
         assert f'__node:={spec.name}' in spec.argv
-    assert 'port:=/tmp/x' in specs[-1].argv
+        if index < 5 or '--params-file' in spec.argv:
+            params = spec.argv[spec.argv.index('--params-file') + 1]
+            assert Path(params).is_file(), params
+    for spec in specs[:5]:     # the safety chain comes back after a crash
+        assert spec.respawn and spec.respawn_delay_s > 0, spec.name
+    assert 'port:=/tmp/x' in specs[4].argv
 
 
 def test_bad_graph_files_name_the_problem(tmp_path):
@@ -46,6 +50,37 @@ def test_bad_graph_files_name_the_problem(tmp_path):
         load_graph(write_graph(tmp_path, 'processes:\n  - {name: a, command: ["${NOPE}"]}\n'))
     with pytest.raises(GraphConfigError, match='not found'):
         load_graph(write_graph(tmp_path, 'processes:\n  - {name: a, node: no-such-node}\n'))
+
+
+def test_respawn_keys_follow_ros_launch_and_are_checked(tmp_path):
+    spec, = load_graph(write_graph(tmp_path, """
+        processes:
+          - {name: a, command: [sleep], respawn: true, respawn_delay: 0.5,
+             respawn_max_retries: 3}
+        """))
+    assert (spec.respawn, spec.respawn_delay_s, spec.respawn_max_retries) == (True, 0.5, 3)
+    for bad, named in (('respawn: "yes"', 'respawn'), ('respawn_delay: -1', 'respawn_delay'),
+                       ('respawn_max_retries: 1.5', 'respawn_max_retries')):
+        with pytest.raises(GraphConfigError, match=named):
+            load_graph(write_graph(tmp_path, f'processes:\n  - {{name: a, command: [sleep], '
+                                             f'{bad}}}\n'))
+
+
+def test_respawn_gives_up_after_its_retries_and_says_so(tmp_path):
+    graph = write_graph(tmp_path, f"""
+        processes:
+          - name: flaky
+            command: {py('import sys; print("up", flush=True); sys.exit(5)')}
+            respawn: true
+            respawn_delay: 0.2
+            respawn_max_retries: 2
+        """)
+    result = subprocess.run([venv_script('safedrive-launch'), str(graph)],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 5, result.stdout + result.stderr
+    assert result.stdout.count('[flaky] up') == 3
+    assert result.stdout.count('flaky exited with code 5: respawning in 0.2 s') == 2
+    assert 'no respawn left (2 used)' in result.stdout
 
 
 def test_a_dying_process_stops_the_graph_with_its_exit_code(tmp_path):

@@ -7,7 +7,9 @@ one clear line and exits with code 2 instead of a traceback.
 How a node stops, and whether that is a clean stop:
 - SIGINT (Ctrl-C; the launcher's orderly shutdown of the whole graph) is the clean stop;
 - SIGTERM and SIGHUP (the launcher stopping the graph because a node died, the launcher
-  itself killed, a terminal closed) and an exception stop it too, but not cleanly.
+  itself killed, a terminal closed) and an exception stop it too, but not cleanly; the
+  exit code is then 128 + the signal number, as for a process the signal had killed, so
+  a supervisor never mistakes it for an orderly end.
 The signals only set a flag here (rclpy's own handlers are not installed, since they shut
 the context down at once and the node could no longer publish); the executor spins in
 short slices and stops within SPIN_SLICE_S. The node's close(clean=...) runs while its
@@ -52,6 +54,7 @@ def run_node(node_factory, args=None, executor_threads=1):
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     clean = False
+    code = 0
     try:
         try:
             node = node_factory()
@@ -65,6 +68,7 @@ def run_node(node_factory, args=None, executor_threads=1):
         while not received and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_SLICE_S)
         clean = received[:1] == [CLEAN_STOP_SIGNAL]
+        code = 0 if clean or not received else 128 + received[0]
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -73,4 +77,4 @@ def run_node(node_factory, args=None, executor_threads=1):
             node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()
-    return 0
+    return code
