@@ -12,13 +12,25 @@ tracker:
     lateral_std_far_m: 0.2
     euclidean_longitudinal_gate_m: 6.0
     euclidean_lateral_gate_m: 1.0
-    confirmation_hits: 3
-    tentative_max_missed_frames: 2
+    confirmation_updates: 2
+    confirmation_time_s: 0.05
+    max_coast_s: 0.8
+    tentative_max_coast_s: 0.15
+    max_range_m: 80.0
     gate_chi2: 13.82
     second_chance_gate_chi2: 40.0
+    face_change_cost: 2.0
     acceleration_std_longitudinal_mps2: 5.0
     acceleration_std_lateral_mps2: 2.0
+    yaw_acceleration_std_radps2: 0.3
     initial_velocity_std_longitudinal_mps: 10.0
-    initial_velocity_std_lateral_mps: 2.0
+    initial_velocity_std_lateral_mps: 7.5
     consistency_window_updates: 5
+    max_ego_speed_mps: 70.0
+    max_objects_per_message: 200
+    duplicate_width_fraction: 0.25
     max_ego_speed_age_s: 0.5
+    frame_id: 'base_link'
+    use_camera_info: true
+    camera_to_bumper_m: 1.65
+    camera_lateral_offset_m: 0.0

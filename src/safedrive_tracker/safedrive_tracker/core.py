@@ -15,7 +15,8 @@ import math
 
 import numpy as np
 
-from safedrive_common.scenarios import Measurement, STATUS_CUT_OFF_BOTTOM, STATUS_OK
+from safedrive_common.scenarios import (
+    Measurement, STATUS_CUT_OFF_BOTTOM, STATUS_OK, STATUS_TRUNCATED_SIDE)
 
 # Same values as safedrive_msgs/Track STATE_* (checked by a test).
 STATE_TENTATIVE = 0
@@ -30,20 +31,19 @@ class TrackerConfig:
     """All tracker settings; the node's parameters have the same names."""
 
     method: str = 'kalman'
-    # Both methods: a track missed this many consecutive frames is deleted. 0 means the
-    # method's own default: 3 for euclidean (the paper), 8 for kalman (outlives a 5-frame
-    # occlusion plus a random miss on either side).
+    # euclidean: a stored object missed this many consecutive frames (stamps, not calls)
+    # is purged. 0 means 3, the paper's.
     max_missed_frames: int = 0
     # A stamp gap longer than this resets the tracker (paused bag, dropped stream) [s].
     max_time_gap_s: float = 1.0
-    # Measurement noise: sigma_long = hypot(k * d^2, f * d), at least a minimum. k * d^2 is
-    # the error of a fixed box-bottom error on the road plane (k = 0.001 /m: 1% at 10 m,
-    # 5% at 50 m); f * d the box jitter of a real detector, which scales with the box
-    # (f = 0.025). The minimum is the jitter of near boxes on real data: on the lead car
-    # of KITTI 0052 (4.5-6.2 m, detector at 640x192) the range scatters 0.29 m RMS about
-    # a local line while the ego moves (frames 0-29), with single jumps of 1.2 m; the
-    # model gave 0.13 m there, and the filter turned jumps into 3-4 m/s closing spikes.
-    # It governs objects nearer than ~11 m only (hypot(k d^2, f d) = 0.3 m there).
+    # Measurement noise where ranging reports none (Measurement.*_std_m NaN):
+    # sigma_long = hypot(k * d^2, f * d), at least a minimum. k * d^2 is the error of a
+    # fixed box-bottom error on the road plane (k = 0.001 /m: 1% at 10 m, 5% at 50 m);
+    # f * d the box jitter of a real detector, which scales with the box (f = 0.025). The
+    # minimum is the jitter of near boxes on real data: on the lead car of KITTI 0052
+    # (4.5-6.2 m, detector at 640x192) the range scatters 0.29 m RMS about a local line
+    # while the ego moves, with single jumps of 1.2 m. It governs objects nearer than
+    # ~11 m only (hypot(k d^2, f d) = 0.3 m there).
     longitudinal_std_per_m2: float = 0.001
     longitudinal_std_fraction: float = 0.025
     longitudinal_std_min_m: float = 0.3
@@ -52,9 +52,18 @@ class TrackerConfig:
     # euclidean (the paper's thresholds)
     euclidean_longitudinal_gate_m: float = 6.0
     euclidean_lateral_gate_m: float = 1.0
-    # kalman
-    confirmation_hits: int = 3          # updates before a track is confirmed
-    tentative_max_missed_frames: int = 2   # a tentative track dies after this many misses
+    # kalman lifecycle, all by time (stamps), never by the number of calls. Confirmed:
+    # updated at this many distinct stamps spanning at least confirmation_time_s (at
+    # 10 Hz: the second frame; a repeated message never confirms).
+    confirmation_updates: int = 2
+    confirmation_time_s: float = 0.05
+    # Deleted when not updated for longer than this: confirmed (outlives a 5-frame
+    # occlusion plus a miss at 10 Hz) / tentative (survives one missed 10 Hz frame).
+    max_coast_s: float = 0.8
+    tentative_max_coast_s: float = 0.15
+    # Tracks predicted beyond this longitudinal distance are deleted: ranging marks
+    # objects there BEYOND_MAX_RANGE, so no update can come (= ranging's max_range_m).
+    max_range_m: float = 80.0
     # Mahalanobis gate: chi-square, 2 dof, 99.9 %. The 99 % bound (9.21) lost tracks at
     # the onset and end of hard braking, where the constant-velocity model lags.
     gate_chi2: float = 13.82
@@ -62,23 +71,40 @@ class TrackerConfig:
     # over (chi-square 2 dof, 1 - 2e-9, 6.3 sigma): a one-frame detector outlier must not
     # split a track (seen on the lead car of KITTI drive 0052).
     second_chance_gate_chi2: float = 40.0
+    # Cost added when a detection shows another face of the object than the track's last
+    # one (the state is the object's centre; each face is a fixed offset from it).
+    face_change_cost: float = 2.0
     # Process noise: white acceleration of the relative motion. Longitudinal: it holds the
     # object's and the ego car's accelerations together (hard braking is 6-9 m/s^2);
     # lateral: lane changes and walkers starting or stopping (1-2 m/s^2).
     acceleration_std_longitudinal_mps2: float = 5.0
     acceleration_std_lateral_mps2: float = 2.0
+    # The ego's yaw acceleration (the tracker gets no yaw rate): it moves an object at
+    # range r across the line of sight at r * alpha. Entering or leaving a turn changes
+    # the yaw rate by ~0.3 rad/s within 1 s.
+    yaw_acceleration_std_radps2: float = 0.3
+    # A new track's velocity is unknown: +-20 m/s closing and +-15 m/s crossing (traffic
+    # crossing an intersection at 54 km/h) at 2 sigma.
     initial_velocity_std_longitudinal_mps: float = 10.0
-    initial_velocity_std_lateral_mps: float = 2.0
+    initial_velocity_std_lateral_mps: float = 7.5
     # kalman: the reported velocity std is scaled by sqrt(mean NIS / dof) over this many
     # latest updates of the track, when that is above 1 (innovations larger than the
     # noise model expects: heavy-tailed box jitter, a track that hopped between nearby
     # objects). 5 updates = 0.5 s at 10 Hz. 0 disables.
     consistency_window_updates: int = 5
+    # Input bounds. An ego speed that is not finite or faster than this is not used (no
+    # absolute velocities): 70 m/s = 252 km/h, above any road car's top speed.
+    max_ego_speed_mps: float = 70.0
+    # At most this many usable objects per message (the nearest); more are dropped with a
+    # log line. A camera frame holds a few dozen road users; 200 bounds the cost.
+    max_objects_per_message: int = 200
+    # Two detections of the same class nearer to each other than this share of the class
+    # width are one object seen twice (two objects cannot overlap): one is kept.
+    duplicate_width_fraction: float = 0.25
 
     def missed_frames_limit(self):
-        if self.max_missed_frames > 0:
-            return self.max_missed_frames
-        return 3 if self.method == 'euclidean' else 8
+        """euclidean: consecutive missed frames after which a stored object is purged."""
+        return self.max_missed_frames if self.max_missed_frames > 0 else 3
 
     def validate(self):
         """Raise ValueError naming the first setting that cannot work."""
@@ -88,17 +114,35 @@ class TrackerConfig:
             value = getattr(self, item.name)
             if item.name == 'method':
                 continue
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
+            if (isinstance(value, bool) or not isinstance(value, (int, float))
+                    or not math.isfinite(value)):
                 raise ValueError(f'{item.name} must be a finite number, got {value!r}')
             if value < 0:
                 raise ValueError(f'{item.name} must be >= 0, got {value!r}')
         for name in ('max_time_gap_s', 'gate_chi2', 'second_chance_gate_chi2',
-                     'confirmation_hits',
-                     'tentative_max_missed_frames', 'euclidean_longitudinal_gate_m',
-                     'euclidean_lateral_gate_m', 'lateral_std_near_m', 'lateral_std_far_m'):
+                     'confirmation_updates', 'max_coast_s', 'tentative_max_coast_s',
+                     'max_range_m', 'euclidean_longitudinal_gate_m',
+                     'euclidean_lateral_gate_m', 'lateral_std_near_m', 'lateral_std_far_m',
+                     'max_ego_speed_mps', 'max_objects_per_message'):
             if getattr(self, name) <= 0:
                 raise ValueError(f'{name} must be > 0, got {getattr(self, name)!r}')
         return self
+
+
+# Typical size of each class: (length, width, length std) [m]. Approximate means and
+# spreads of the KITTI object training set (general knowledge of the dataset, widths as
+# safedrive_ranging's class priors), not fitted to the sequences the evaluation uses.
+CLASS_SIZE_M = {
+    'Car': (3.9, 1.63, 0.4), 'Van': (5.1, 1.90, 0.6), 'Truck': (10.0, 2.59, 3.0),
+    'Tram': (16.0, 2.54, 3.0), 'Misc': (3.6, 1.51, 1.6), 'Pedestrian': (0.8, 0.66, 0.2),
+    'Person_sitting': (0.8, 0.59, 0.2), 'Cyclist': (1.8, 0.60, 0.2),
+}
+UNKNOWN_CLASS_SIZE_M = (3.0, 1.5, 1.5)
+
+
+def class_size(class_name):
+    """(length, width, length std) [m] of a class; a generic object for unknown names."""
+    return CLASS_SIZE_M.get(class_name, UNKNOWN_CLASS_SIZE_M)
 
 
 @dataclass
@@ -121,10 +165,17 @@ class TrackEstimate:
     age_frames: int
     missed_frames: int
     last_measurement: Measurement
+    longitudinal_std_m: float = math.nan
+    lateral_std_m: float = math.nan
+    # 4x4 covariance of (x, y, vx, vy), row-major, of the published point and velocity
+    covariance: tuple = (math.nan,) * 16
+    length_m: float = math.nan
+    width_m: float = math.nan
 
 
 def measurement_std(config, longitudinal_m, lateral_m):
-    """1-sigma (longitudinal, lateral) noise of measurements at these positions [m]."""
+    """1-sigma (longitudinal, lateral) noise model for measurements at these positions [m]
+    (used where ranging reports no sigma)."""
     distance = np.hypot(longitudinal_m, lateral_m)
     sigma_long = np.maximum(np.hypot(config.longitudinal_std_per_m2 * distance * distance,
                                      config.longitudinal_std_fraction * distance),
@@ -132,6 +183,16 @@ def measurement_std(config, longitudinal_m, lateral_m):
     sigma_lat = np.interp(distance, [10.0, 50.0],
                           [config.lateral_std_near_m, config.lateral_std_far_m])
     return sigma_long, sigma_lat
+
+
+def measurement_noise(config, measurements):
+    """(M, 2) 1-sigma noise: ranging's own where it reports one, else the model's."""
+    z = np.array([[m.longitudinal_m, m.lateral_m] for m in measurements]).reshape(-1, 2)
+    model = np.column_stack(measurement_std(config, z[:, 0], z[:, 1])).reshape(-1, 2)
+    reported = np.array([[m.longitudinal_std_m, m.lateral_std_m] for m in measurements],
+                        float).reshape(-1, 2)
+    reported[~(reported > 0.0)] = np.nan           # 0 (a message's default) is unknown too
+    return np.where(np.isfinite(reported), reported, model)
 
 
 class TrackerBase:
@@ -143,6 +204,7 @@ class TrackerBase:
         self._next_id = 1          # ids are never reused while the tracker object lives
         self._last_stamp_s = None
         self.resets = 0
+        self._problems = {}        # kind of input problem -> times seen (log rate limit)
         self._clear()
 
     def reset(self):
@@ -151,20 +213,57 @@ class TrackerBase:
         self._clear()
 
     def update(self, stamp_s, measurements, ego_speed_mps=None):
-        """Advance to `stamp_s` [s], associate `measurements`, return list[TrackEstimate]."""
+        """Advance to `stamp_s` [s], associate `measurements`, return list[TrackEstimate].
+
+        A call with the stamp of the previous one adds detections to the same frame: no
+        track coasts, none counts an update twice. The ego speed is used only when
+        finite and plausible (|v| <= max_ego_speed_mps); else no absolute velocities.
+        """
         stamp_s = float(stamp_s)
         if not math.isfinite(stamp_s):
             raise ValueError(f'stamp {stamp_s} is not finite')
         dt = 0.0 if self._last_stamp_s is None else stamp_s - self._last_stamp_s
+        new_stamp = self._last_stamp_s is None or dt > 0.0
         if dt < 0.0 or dt > self.config.max_time_gap_s:
             what = 'went back' if dt < 0.0 else 'jumped forward'
             self.log(f'stamp {what} by {abs(dt):.3f} s: resetting the tracker')
             self.resets += 1
             self.reset()
-            dt = 0.0
+            dt, new_stamp = 0.0, True
         self._last_stamp_s = stamp_s
-        usable = [m for m in measurements if usable_measurement(m)]
-        return self._step(dt, stamp_s, usable, ego_speed_mps)
+        usable = self._bounded(suppress_duplicates(
+            [m for m in measurements if usable_measurement(m)], self.config))
+        return self._step(dt, stamp_s, usable, self._plausible_ego_speed(ego_speed_mps),
+                          new_stamp)
+
+    def _plausible_ego_speed(self, ego_speed_mps):
+        if ego_speed_mps is None:
+            return None
+        speed = float(ego_speed_mps)
+        if math.isfinite(speed) and abs(speed) <= self.config.max_ego_speed_mps:
+            return speed
+        self._log_counted('ego_speed', f'ego speed {speed} m/s is not finite or above '
+                          f'max_ego_speed_mps={self.config.max_ego_speed_mps}: no absolute '
+                          'velocities in this frame')
+        return None
+
+    def _bounded(self, measurements):
+        limit = int(self.config.max_objects_per_message)
+        if len(measurements) <= limit:
+            return measurements
+        self._log_counted('too_many', f'{len(measurements)} usable objects in one message: '
+                          f'tracking the {limit} nearest (max_objects_per_message)')
+        order = np.argsort([math.hypot(m.longitudinal_m, m.lateral_m) for m in measurements],
+                           kind='stable')
+        return [measurements[i] for i in order[:limit]]
+
+    def _log_counted(self, kind, text):
+        """Log the first of a kind of problem, then every 100th (a stream of bad input
+        must not flood the log)."""
+        count = self._problems.get(kind, 0)
+        self._problems[kind] = count + 1
+        if count % 100 == 0:
+            self.log(text + (f' ({count + 1} times so far)' if count else ''))
 
     def _new_id(self):
         track_id = self._next_id
@@ -174,19 +273,48 @@ class TrackerBase:
     def _clear(self):
         raise NotImplementedError
 
-    def _step(self, dt, stamp_s, measurements, ego_speed_mps):
+    def _step(self, dt, stamp_s, measurements, ego_speed_mps, new_stamp):
         raise NotImplementedError
 
 
 def usable_measurement(measurement):
-    """OK and CUT_OFF_BOTTOM (an upper bound on the range) are used; the rest never.
+    """OK, TRUNCATED_SIDE and CUT_OFF_BOTTOM are used; the rest never.
 
     ABOVE_HORIZON and INVALID_BOX carry no ground point; BEYOND_MAX_RANGE carries one whose
     error (k * d^2, over 6 m at 80 m) is too large to associate by.
     """
-    return (measurement.status in (STATUS_OK, STATUS_CUT_OFF_BOTTOM)
+    return (measurement.status in (STATUS_OK, STATUS_CUT_OFF_BOTTOM, STATUS_TRUNCATED_SIDE)
             and math.isfinite(measurement.longitudinal_m)
             and math.isfinite(measurement.lateral_m))
+
+
+def is_upper_bound(measurement):
+    """A CUT_OFF_BOTTOM range without a reported sigma is the road cue at the image's
+    bottom row: an upper bound (older ranging, the scenarios). With a sigma, ranging has
+    measured it from size cues: an ordinary measurement."""
+    return (measurement.status == STATUS_CUT_OFF_BOTTOM
+            and not measurement.longitudinal_std_m > 0.0)
+
+
+def suppress_duplicates(measurements, config):
+    """Drop detections of an object already in the list (same class, nearer than
+    duplicate_width_fraction of the class width): a detector's double box or a repeated
+    object must not become two tracks. The first of each group is kept."""
+    if len(measurements) < 2 or config.duplicate_width_fraction <= 0.0:
+        return measurements
+    z = np.array([[m.longitudinal_m, m.lateral_m] for m in measurements])
+    classes = np.array([m.class_name for m in measurements])
+    limit = np.array([class_size(c)[1] for c in classes]) * config.duplicate_width_fraction
+    keep = np.ones(len(measurements), bool)
+    # Rows of at most 256 against all: memory stays O(256 M), not O(M^2).
+    for start in range(0, len(measurements), 256):
+        rows = slice(start, start + 256)
+        distance = np.hypot(*(z[rows, None, :] - z[None, :, :]).transpose(2, 0, 1))
+        same = (classes[rows, None] == classes[None, :]) & (distance < limit[rows, None])
+        index = np.arange(start, min(start + 256, len(measurements)))
+        earlier = np.arange(len(measurements))[None, :] < index[:, None]
+        keep[index[np.any(same & earlier, axis=1)]] = False
+    return [m for m, k in zip(measurements, keep) if k]
 
 
 def make_tracker(config=None, log=None):

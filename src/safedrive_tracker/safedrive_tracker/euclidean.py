@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from safedrive_tracker.core import (
-    measurement_std, STATE_COASTING, STATE_CONFIRMED, TrackerBase, TrackEstimate)
+    class_size, measurement_std, STATE_COASTING, STATE_CONFIRMED, TrackerBase, TrackEstimate)
 
 
 @dataclass
@@ -36,13 +36,22 @@ class EuclideanTracker(TrackerBase):
     def _clear(self):
         self._objects = []
 
-    def _step(self, dt, stamp_s, measurements, ego_speed_mps):
+    def _step(self, dt, stamp_s, measurements, ego_speed_mps, new_stamp):
         cfg = self.config
+        # Frames are counted by stamps: a message repeating the last stamp is the same
+        # frame (objects updated in it take nothing more from it).
+        seen = [] if new_stamp else [s for s in self._objects if s.stamp_s == stamp_s]
+        claimed = {s.id for s in seen}
         for stored in self._objects:
-            stored.age_frames += 1
-            stored.missed_frames += 1
-        claimed = set()
+            if new_stamp:
+                stored.age_frames += 1
+                stored.missed_frames += 1
         for measurement in measurements:
+            if any(abs(measurement.longitudinal_m - s.longitudinal_m)
+                   < cfg.euclidean_longitudinal_gate_m
+                   and abs(measurement.lateral_m - s.lateral_m) < cfg.euclidean_lateral_gate_m
+                   for s in seen):
+                continue          # seen in this frame already
             match = next((s for s in self._objects if s.id not in claimed
                           and abs(measurement.longitudinal_m - s.longitudinal_m)
                           < cfg.euclidean_longitudinal_gate_m
@@ -83,6 +92,8 @@ class EuclideanTracker(TrackerBase):
             v_std = np.array([np.inf, np.inf])   # seen once: velocity unknown
         ego_known = ego_speed_mps is not None
         vx, vy = stored.velocity_longitudinal_mps, stored.velocity_lateral_mps
+        length, width, _ = class_size(stored.class_name)
+        covariance = np.diag([sigma_long ** 2, sigma_lat ** 2, v_std[0] ** 2, v_std[1] ** 2])
         return TrackEstimate(
             id=stored.id, class_name=stored.class_name,
             state=STATE_CONFIRMED if stored.missed_frames == 0 else STATE_COASTING,
@@ -95,4 +106,7 @@ class EuclideanTracker(TrackerBase):
             absolute_velocity_longitudinal_mps=vx + ego_speed_mps if ego_known else 0.0,
             absolute_velocity_lateral_mps=vy if ego_known else 0.0,
             age_frames=stored.age_frames, missed_frames=stored.missed_frames,
-            last_measurement=stored.last_measurement)
+            last_measurement=stored.last_measurement,
+            longitudinal_std_m=float(sigma_long), lateral_std_m=float(sigma_lat),
+            covariance=tuple(float(v) for v in covariance.ravel()),
+            length_m=length, width_m=width)

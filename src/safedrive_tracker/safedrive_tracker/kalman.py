@@ -1,26 +1,50 @@
 """The default tracker: a constant-velocity Kalman filter per track, global assignment.
 
-State per track: [x, y, vx, vy], position and velocity relative to the ego car in the
-vehicle frame. Motion: constant velocity plus white (piecewise constant) acceleration
-noise, which covers both the object's and the ego car's accelerations. Each frame all
-tracks are predicted to the new stamp, then detections are assigned to tracks by the
-Hungarian method on the Mahalanobis distance (gated by a chi-square bound, class must
-match), the filter is corrected, unmatched tracks coast, unmatched detections start
-tentative tracks. The arrays hold all tracks so one frame is a few vectorised numpy calls.
+State per track: [x, y, vx, vy], the position and velocity of the object's near face
+(what ranging measures) relative to the ego car in the vehicle frame. Which face is
+nearest changes as an object passes (its rear, then its side; for a car across the road
+its long side, then its end): the measured point jumps by about half a length and half a
+width while the object moves smoothly. Each association therefore also tries those
+jumps, where the geometry allows one (both faces about equally far); a detection taken
+with a jump first moves the track's position by it, so that the velocity never sees
+the jump (a face-change aware update).
+
+Motion: constant velocity plus white (piecewise constant) acceleration noise, which covers
+both the object's and the ego car's accelerations. Each frame all tracks are predicted to
+the new stamp, then detections are assigned to tracks by the Hungarian method on the
+Mahalanobis distance (gated by a chi-square bound on the full innovation covariance,
+class must match, box width as a cue), the filter is corrected, unmatched tracks coast,
+unmatched detections start tentative tracks. Tracks the camera cannot see any more
+(outside its field of view, beyond the ranging limit) are deleted at once. All timing is
+by stamps: confirmation needs updates at distinct stamps spanning a time, deletion a time
+without update.
 """
 from collections import deque
 from dataclasses import dataclass, field
 import math
 
 import numpy as np
-from safedrive_common.scenarios import STATUS_CUT_OFF_BOTTOM
 from safedrive_tracker.core import (
-    measurement_std, STATE_COASTING, STATE_CONFIRMED, STATE_TENTATIVE, TrackerBase,
-    TrackEstimate)
+    class_size, is_upper_bound, measurement_noise, STATE_COASTING, STATE_CONFIRMED,
+    STATE_TENTATIVE, TrackerBase, TrackEstimate)
 from scipy.optimize import linear_sum_assignment
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 GATED = 1e9          # cost of a pair outside the gate
-NO_INFORMATION_STD_M = 1e4   # longitudinal std of a cut-off detection consistent with the track
+NO_INFORMATION_STD_M = 1e4   # longitudinal std of a cut-off bound consistent with the track
+# A face change is possible where the new face is the nearer one now but was not much
+# nearer a frame ago (the nearest face changes where both are equally far): it may be
+# nearer by this plus the track's motion in one frame, or farther by this.
+FACE_TOLERANCE_M = 0.5
+JUMP_MIN_UPDATES = 3     # updates (2 differences) before a track's velocity is known
+# A face changes once as an object passes; jumps in quick succession are motion the
+# model has not followed, which must reach the velocity.
+JUMP_MIN_INTERVAL_S = 1.0
+WIDTH_STD_M = 0.1        # spread of a class's width (side-face offset)
+WIDTH_CUE_STD_M = 0.3    # measured width difference that costs 1 (ranging's width jitter)
+WIDTH_CUE_MAX = 9.0      # the width cue never adds more than 3 sigma
+PAIRS_PER_CHUNK = 65536  # association cost in blocks of tracks: memory O(block), not O(N M)
 
 
 @dataclass
@@ -30,10 +54,15 @@ class _Book:
     id: int
     class_name: str
     last_measurement: object
-    hits: int = 1
+    first_update_s: float
+    last_update_s: float
+    updates: int = 1          # distinct stamps with an update
     age_frames: int = 0
     missed_frames: int = 0
     confirmed: bool = False
+    last_jump_s: float = -math.inf   # stamp of the latest face change
+    width_sum_m: float = 0.0  # measured widths (ranging's width_m), for the width cue
+    width_count: int = 0
     # (normalised innovation squared, degrees of freedom) of the latest updates
     consistency: deque = field(default_factory=deque)
 
@@ -46,37 +75,74 @@ class _Book:
             return 1.0
         return math.sqrt(max(sum(n for n, _ in self.consistency) / dof, 1.0))
 
+    def add_width(self, width_m):
+        if math.isfinite(width_m) and width_m > 0.0:
+            self.width_sum_m += width_m
+            self.width_count += 1
+
+    @property
+    def measured_width_m(self):
+        return self.width_sum_m / self.width_count if self.width_count else math.nan
+
 
 class KalmanTracker(TrackerBase):
+
+    field_of_view = None      # safedrive_common.field_of_view.FieldOfView, or None
+    _dt_s = 0.0               # time step of the latest new stamp [s]
+
+    def set_field_of_view(self, field_of_view):
+        """Tracks predicted outside this view (and unmatched) are deleted; None: no limit."""
+        self.field_of_view = field_of_view
 
     def _clear(self):
         self._x = np.zeros((0, 4))
         self._P = np.zeros((0, 4, 4))
         self._books = []
 
-    def _step(self, dt, stamp_s, measurements, ego_speed_mps):
-        self._predict(dt)
-        z, std, cut_off = self._measurement_arrays(measurements)
+    def _step(self, dt, stamp_s, measurements, ego_speed_mps, new_stamp):
+        if new_stamp:
+            self._predict(dt)
+            self._dt_s = dt
+        self._stamp_s = stamp_s
+        z = np.array([[m.longitudinal_m, m.lateral_m] for m in measurements]).reshape(-1, 2)
+        std = measurement_noise(self.config, measurements)
+        bound = np.array([is_upper_bound(m) for m in measurements], dtype=bool)
+        width = np.array([m.width_m for m in measurements], float)
         classes = [m.class_name for m in measurements]
-        pairs = self._associate(z, std, cut_off, classes, self.config.gate_chi2)
-        pairs += self._second_chance(pairs, z, std, cut_off, classes)
-        consistency = self._correct(pairs, z, std, cut_off)
-        measurement_of = dict(pairs)
+        cue = (z, std, bound, width, classes)
+        pairs = self._associate(cue, self.config.gate_chi2)
+        pairs += self._second_chance(pairs, cue)
+        # A detection of a track already updated at this stamp (the same frame sent
+        # again) is the same observation: no second update, no new track.
+        repeated = {m for t, m, _ in pairs if self._books[t].last_update_s == stamp_s}
+        pairs = [p for p in pairs if p[1] not in repeated]
+        consistency = self._correct(pairs, z, std, bound)
+        updated = {t: (m, face) for t, m, face in pairs}
         for index, book in enumerate(self._books):
-            if index in measurement_of:
+            if index in updated:
+                m, jump = updated[index]
+                if jump:
+                    book.last_jump_s = stamp_s
                 book.missed_frames = 0
-                book.hits += 1
-                book.last_measurement = measurements[measurement_of[index]]
+                book.updates += 1
+                book.last_update_s = stamp_s
+                book.last_measurement = measurements[m]
+                book.add_width(width[m])
                 book.consistency.append(consistency[index])
-                book.confirmed |= book.hits >= self.config.confirmation_hits
-            else:
+                book.confirmed |= self._confirmable(book)
+            elif new_stamp:
                 book.missed_frames += 1
-        self._delete_lost()
-        matched = set(measurement_of.values())
+        self._delete_lost(stamp_s, set(updated))
+        matched = {m for _, m, _ in pairs} | repeated
         for index, measurement in enumerate(measurements):
             if index not in matched:
-                self._birth(measurement, z[index], std[index])
+                self._birth(measurement, z[index], std[index], stamp_s)
         return self._estimates(ego_speed_mps)
+
+    def _confirmable(self, book):
+        return (book.updates >= self.config.confirmation_updates
+                and book.last_update_s - book.first_update_s
+                >= self.config.confirmation_time_s)
 
     # Filter steps ------------------------------------------------------------------------
 
@@ -87,28 +153,137 @@ class KalmanTracker(TrackerBase):
             return
         F = np.eye(4)
         F[0, 2] = F[1, 3] = dt
+        # White acceleration per track: the configured x / y parts plus the ego's yaw
+        # acceleration, which moves every point across its line of sight by range * alpha
+        # (for u_perp = (-y, x) / r: alpha^2 [[y^2, -x y], [-x y, x^2]]).
+        cfg = self.config
+        x, y = self._x[:, 0], self._x[:, 1]
+        alpha2 = cfg.yaw_acceleration_std_radps2 ** 2
+        acc = np.zeros((len(x), 2, 2))
+        acc[:, 0, 0] = cfg.acceleration_std_longitudinal_mps2 ** 2 + alpha2 * y * y
+        acc[:, 1, 1] = cfg.acceleration_std_lateral_mps2 ** 2 + alpha2 * x * x
+        acc[:, 0, 1] = acc[:, 1, 0] = -alpha2 * x * y
         q = np.array([[dt ** 4 / 4.0, dt ** 3 / 2.0], [dt ** 3 / 2.0, dt * dt]])
-        Q = np.zeros((4, 4))
-        for axis, sigma in enumerate((self.config.acceleration_std_longitudinal_mps2,
-                                      self.config.acceleration_std_lateral_mps2)):
-            Q[np.ix_([axis, axis + 2], [axis, axis + 2])] = q * sigma * sigma
+        Q = np.kron(acc, q)             # (T, 4, 4) in the order x, vx, y, vy
+        order = [0, 2, 1, 3]            # -> x, y, vx, vy
+        Q = Q[:, order][:, :, order]
         self._x = self._x @ F.T
         self._P = F @ self._P @ F.T + Q
 
-    def _measurement_arrays(self, measurements):
-        z = np.array([[m.longitudinal_m, m.lateral_m] for m in measurements]).reshape(-1, 2)
-        std = np.column_stack(measurement_std(self.config, z[:, 0], z[:, 1])).reshape(-1, 2)
-        cut_off = np.array([m.status == STATUS_CUT_OFF_BOTTOM for m in measurements],
-                           dtype=bool)
-        return z, std, cut_off
+    def _jumps(self, tracks):
+        """Per track (T, 5): the near-face point jumps (no change, then end <-> side for an
+        object along the road, long side <-> end for one across it) (T, 5, 2), their
+        variance from the class size spread (T, 5, 2), and which are possible here."""
+        point = self._x[tracks, :2]
+        sizes = np.array([class_size(self._books[t].class_name) for t in tracks]
+                         ).reshape(-1, 3)
+        half_length, half_width, half_length_std = (sizes / 2.0).T
+        # Towards the ego's centre line: a side face is the one facing us.
+        s = np.where(point[:, 1] >= 0.0, 1.0, -1.0)
+        jump = np.zeros((len(tracks), 5, 2))
+        jump[:, 1] = np.column_stack([half_length, -s * half_width])    # end -> side
+        jump[:, 2] = -jump[:, 1]                                         # side -> end
+        jump[:, 3] = np.column_stack([half_width, -s * half_length])    # across: side -> end
+        jump[:, 4] = -jump[:, 3]
+        variance = np.zeros_like(jump)
+        along = np.column_stack([half_length_std ** 2, np.full(len(tracks), WIDTH_STD_M ** 2)])
+        variance[:, 1:3] = along[:, None, :]
+        variance[:, 3:5] = along[:, None, ::-1]
+        before = np.hypot(point[:, 0], point[:, 1])[:, None]
+        after = np.hypot(*(point[:, None, :] + jump).transpose(2, 0, 1))
+        moved = np.hypot(self._x[tracks, 2], self._x[tracks, 3])[:, None] * self._dt_s
+        possible = ((after - before <= FACE_TOLERANCE_M)
+                    & (before - after <= FACE_TOLERANCE_M + moved))
+        possible[:, 0] = True
+        return jump, variance, possible
 
-    def _innovations(self, track_index, z, cut_off):
-        """Innovation z - Hx; a cut-off range (an upper bound) past the track adds none."""
-        y = z - self._x[track_index, :2]
-        y[..., 0] = np.where(cut_off & (y[..., 0] > 0.0), 0.0, y[..., 0])
-        return y
+    def _pair_costs(self, tracks, cue, meas, gate_chi2):
+        """Gated (track, measurement, face, cost) of `tracks` x `meas`, in blocks."""
+        z, std, bound, width, classes = cue
+        found = []
+        if len(tracks) == 0 or len(meas) == 0:
+            return found
+        zm, rm, bm, wm = z[meas], std[meas] ** 2, bound[meas], width[meas]
+        cm = np.array([classes[j] for j in meas])
+        block = max(1, PAIRS_PER_CHUNK // len(meas))
+        for start in range(0, len(tracks), block):
+            chunk = np.asarray(tracks[start:start + block])
+            jump, jump_var, possible = self._jumps(chunk)
+            predicted = self._x[chunk, None, :2] + jump                   # (C, 5, 2)
+            y = zm[None, :, None, :] - predicted[:, None, :, :]            # (C, M, 5, 2)
+            y[..., 0] = np.where(bm[None, :, None] & (y[..., 0] > 0.0), 0.0, y[..., 0])
+            P = self._P[chunk]
+            a = P[:, None, None, 0, 0] + jump_var[:, None, :, 0] + rm[None, :, None, 0]
+            d = P[:, None, None, 1, 1] + jump_var[:, None, :, 1] + rm[None, :, None, 1]
+            b = np.broadcast_to(P[:, None, None, 0, 1], a.shape)
+            det = a * d - b * b
+            mahalanobis = (d * y[..., 0] ** 2 - 2.0 * b * y[..., 0] * y[..., 1]
+                           + a * y[..., 1] ** 2) / det
+            # + log det S: of two tracks equally far in sigmas, the sharper one is likelier.
+            face_cost = np.full(5, self.config.face_change_cost)
+            face_cost[0] = 0.0
+            cost = mahalanobis + np.log(det) + face_cost
+            track_width = np.array([self._books[t].measured_width_m for t in chunk])
+            with np.errstate(invalid='ignore'):
+                width_cost = np.minimum(((wm[None, :] - track_width[:, None])
+                                         / WIDTH_CUE_STD_M) ** 2, WIDTH_CUE_MAX)
+            cost += np.nan_to_num(width_cost, nan=0.0)[:, :, None]
+            same_class = (np.array([self._books[t].class_name for t in chunk])[:, None]
+                          == cm[None, :])
+            # A face change explains a detection only where the track's own motion cannot
+            # (no jump outside the gate) and that motion is known (a young track would
+            # otherwise take its first movements for face changes).
+            within = mahalanobis <= gate_chi2
+            established = np.array([self._books[t].updates >= JUMP_MIN_UPDATES
+                                    and self._stamp_s - self._books[t].last_jump_s
+                                    >= JUMP_MIN_INTERVAL_S for t in chunk])
+            jump_ok = ~within[:, :, :1] & established[:, None, None]
+            within[:, :, 1:] &= jump_ok
+            allowed = same_class[:, :, None] & possible[:, None, :] & within
+            cost = np.where(allowed, cost, np.inf)
+            face = np.argmin(cost, axis=2)
+            best = np.take_along_axis(cost, face[..., None], axis=2)[..., 0]
+            rows, cols = np.nonzero(np.isfinite(best))
+            found += [(int(chunk[r]), int(meas[c]), int(face[r, c]), float(best[r, c]))
+                      for r, c in zip(rows, cols)]
+        return found
 
-    def _second_chance(self, pairs, z, std, cut_off, classes):
+    def _associate(self, cue, gate_chi2, tracks=None, meas=None):
+        """(track, measurement, jump) triples: Hungarian on the gated cost, per connected
+        group of tracks and detections (the cost matrix never spans all N x M)."""
+        tracks = list(range(len(self._books))) if tracks is None else tracks
+        meas = list(range(len(cue[0]))) if meas is None else meas
+        edges = self._pair_costs(tracks, cue, meas, gate_chi2)
+        if not edges:
+            return []
+        track_nodes = sorted({e[0] for e in edges})
+        meas_nodes = sorted({e[1] for e in edges})
+        t_pos = {t: i for i, t in enumerate(track_nodes)}
+        m_pos = {m: i + len(track_nodes) for i, m in enumerate(meas_nodes)}
+        size = len(track_nodes) + len(meas_nodes)
+        rows = [t_pos[e[0]] for e in edges]
+        cols = [m_pos[e[1]] for e in edges]
+        graph = coo_matrix((np.ones(len(edges)), (rows, cols)), shape=(size, size))
+        _, label = connected_components(graph, directed=False)
+        groups = {}
+        for edge in edges:
+            groups.setdefault(label[t_pos[edge[0]]], []).append(edge)
+        pairs = []
+        for group in groups.values():
+            g_tracks = sorted({e[0] for e in group})
+            g_meas = sorted({e[1] for e in group})
+            cost = np.full((len(g_tracks), len(g_meas)), GATED)
+            face = np.zeros_like(cost, dtype=int)
+            rows = {t: i for i, t in enumerate(g_tracks)}
+            cols = {m: i for i, m in enumerate(g_meas)}
+            for t, m, f, c in group:
+                cost[rows[t], cols[m]], face[rows[t], cols[m]] = c, f
+            for r, c in zip(*linear_sum_assignment(cost)):
+                if cost[r, c] < GATED:
+                    pairs.append((g_tracks[r], g_meas[c], int(face[r, c])))
+        return pairs
+
+    def _second_chance(self, pairs, cue):
         """Confirmed tracks left without a detection may take a leftover one in a wider gate.
 
         A detector outlier (a box a few pixels off for one frame) can pull a track so that
@@ -116,53 +291,36 @@ class KalmanTracker(TrackerBase):
         duplicate track next to the coasting one. Leftovers only: no pair from the first
         round changes.
         """
+        taken_tracks = {t for t, _, _ in pairs}
+        taken_meas = {m for _, m, _ in pairs}
         tracks = [i for i, book in enumerate(self._books)
-                  if book.confirmed and i not in {t for t, _ in pairs}]
-        meas = [j for j in range(len(z)) if j not in {m for _, m in pairs}]
+                  if book.confirmed and i not in taken_tracks]
+        meas = [j for j in range(len(cue[0])) if j not in taken_meas]
         if not tracks or not meas:
             return []
-        found = self._associate(z[meas], std[meas], cut_off[meas], [classes[j] for j in meas],
-                                self.config.second_chance_gate_chi2, tracks)
-        return [(tracks[t], meas[m]) for t, m in found]
+        return self._associate(cue, self.config.second_chance_gate_chi2, tracks, meas)
 
-    def _associate(self, z, std, cut_off, classes, gate_chi2, tracks=None):
-        """(track, measurement) pairs: Hungarian on Mahalanobis distance + log det S.
-
-        `tracks`: the track indices taking part (all by default); returned pairs index
-        into `tracks` and `z`.
-        """
-        if tracks is None:
-            tracks = list(range(len(self._books)))
-        if not tracks or len(z) == 0:
-            return []
-        track_index = np.array(tracks)[:, None]                      # (N, 1)
-        y = self._innovations(track_index, z[None, :, :], cut_off[None, :])   # (N, M, 2)
-        S = self._P[track_index, :2, :2] + _diag2(std)[None, :, :, :]   # (N, M, 2, 2)
-        a, b, d = S[..., 0, 0], S[..., 0, 1], S[..., 1, 1]
-        det = a * d - b * b
-        mahalanobis = (d * y[..., 0] ** 2 - 2.0 * b * y[..., 0] * y[..., 1]
-                       + a * y[..., 1] ** 2) / det
-        # + log det S: of two tracks equally far in sigmas, the sharper one is likelier.
-        cost = mahalanobis + np.log(det)
-        same_class = (np.array([self._books[i].class_name for i in tracks])[:, None]
-                      == np.array(classes)[None, :])
-        allowed = same_class & (mahalanobis <= gate_chi2)
-        cost = np.where(allowed, cost, GATED)
-        rows, cols = linear_sum_assignment(cost)
-        return [(int(r), int(c)) for r, c in zip(rows, cols) if allowed[r, c]]
-
-    def _correct(self, pairs, z, std, cut_off):
+    def _correct(self, pairs, z, std, bound):
         """Kalman update of the paired tracks; {track: (NIS, dof)} of their innovations."""
         if not pairs:
             return {}
-        tracks = np.array([t for t, _ in pairs])
-        meas = np.array([m for _, m in pairs])
-        y = self._innovations(tracks, z[meas], cut_off[meas])
-        sigma = std[meas].copy()
+        tracks = np.array([t for t, _, _ in pairs])
+        meas = np.array([m for _, m, _ in pairs])
+        jumps = np.array([f for _, _, f in pairs])
+        jump, jump_var, _ = self._jumps(tracks)
+        rows = np.arange(len(tracks))
+        # The visible face changed: the track moves with it, its velocity stays.
+        self._x[tracks, :2] += jump[rows, jumps]
+        self._P[tracks, 0, 0] += jump_var[rows, jumps, 0]
+        self._P[tracks, 1, 1] += jump_var[rows, jumps, 1]
+        y = z[meas] - self._x[tracks, :2]
+        y[:, 0] = np.where(bound[meas] & (y[:, 0] > 0.0), 0.0, y[:, 0])
+        variance = std[meas] ** 2
         # A cut-off range that the track already satisfies says nothing about distance.
-        consistent_bound = cut_off[meas] & (y[:, 0] == 0.0)
-        sigma[consistent_bound, 0] = NO_INFORMATION_STD_M
-        R = _diag2(sigma)
+        consistent_bound = bound[meas] & (y[:, 0] == 0.0)
+        variance[consistent_bound, 0] = NO_INFORMATION_STD_M ** 2
+        R = np.zeros((len(tracks), 2, 2))
+        R[:, 0, 0], R[:, 1, 1] = variance[:, 0], variance[:, 1]
         P = self._P[tracks]
         PHt = P[:, :, :2]                                   # P H^T, H = [I 0]
         S = P[:, :2, :2] + R
@@ -177,28 +335,44 @@ class KalmanTracker(TrackerBase):
                            + K @ R @ K.transpose(0, 2, 1))
         return {int(t): (float(n), float(d)) for t, n, d in zip(tracks, nis, dof)}
 
-    def _delete_lost(self):
-        limit = self.config.missed_frames_limit()
-        tentative_limit = self.config.tentative_max_missed_frames
-        keep = [book.missed_frames < (limit if book.confirmed else tentative_limit)
-                for book in self._books]
-        if all(keep):
+    def _delete_lost(self, stamp_s, updated):
+        """Delete tracks unseen for too long, and unmatched ones the camera cannot see."""
+        if not self._books:
+            return
+        cfg = self.config
+        unseen_s = np.array([stamp_s - b.last_update_s for b in self._books])
+        limit_s = np.array([cfg.max_coast_s if b.confirmed else cfg.tentative_max_coast_s
+                            for b in self._books])
+        # A small epsilon: 8 frames of a 0.1 s stream must not hinge on float rounding.
+        keep = unseen_s <= limit_s + 1e-6
+        points = self._x[:, :2]
+        seen = np.array([i in updated for i in range(len(self._books))])
+        keep &= seen | (points[:, 0] <= cfg.max_range_m)
+        if self.field_of_view is not None:
+            # Margin: half the class width, so a truncated object whose near-face centre
+            # has just left the image still counts as in view.
+            margin = np.array([class_size(b.class_name)[1] / 2.0 for b in self._books])
+            keep &= seen | self.field_of_view.contains(points[:, 0], points[:, 1], margin)
+        if np.all(keep):
             return
         self._x, self._P = self._x[keep], self._P[keep]
         self._books = [book for book, k in zip(self._books, keep) if k]
 
-    def _birth(self, measurement, z, std):
+    def _birth(self, measurement, z, std, stamp_s):
         cfg = self.config
         state = np.array([z[0], z[1], 0.0, 0.0])
         variances = [std[0] ** 2, std[1] ** 2, cfg.initial_velocity_std_longitudinal_mps ** 2,
                      cfg.initial_velocity_std_lateral_mps ** 2]
-        if measurement.status == STATUS_CUT_OFF_BOTTOM:
+        if is_upper_bound(measurement):
             variances[0] = (z[0] / 2.0) ** 2    # somewhere between the bumper and the bound
         self._x = np.vstack([self._x, state])
         self._P = np.concatenate([self._P, np.diag(variances)[None]])
-        self._books.append(_Book(id=self._new_id(), class_name=measurement.class_name,
-                                 last_measurement=measurement,
-                                 confirmed=cfg.confirmation_hits <= 1))
+        book = _Book(id=self._new_id(), class_name=measurement.class_name,
+                     last_measurement=measurement, first_update_s=stamp_s,
+                     last_update_s=stamp_s)
+        book.add_width(measurement.width_m)
+        book.confirmed = self._confirmable(book)
+        self._books.append(book)
 
     # Output ------------------------------------------------------------------------------
 
@@ -208,40 +382,41 @@ class KalmanTracker(TrackerBase):
         P = self._P
         a, b, d = P[:, 0, 0], P[:, 0, 1], P[:, 1, 1]
         largest = 0.5 * (a + d) + np.sqrt(0.25 * (a - d) ** 2 + b * b)
-        velocity_std = np.sqrt(np.stack([P[:, 2, 2], P[:, 3, 3]], axis=1))
         # The filter's velocity std holds only as far as its noise model does. Where the
         # latest innovations are larger than the model expects (real box jitter; a young
         # track that took detections of neighbouring parked cars in turn, seen on KITTI
         # 0052), the reported std grows by sqrt(mean NIS / dof), so that consumers do not
         # trust a velocity the data contradict. The filter itself is not changed.
         window = self.config.consistency_window_updates
-        velocity_std *= np.array([b.velocity_std_scale(window) for b in self._books])[:, None]
+        scale = np.array([b.velocity_std_scale(window) for b in self._books])
+        velocity_scale = np.concatenate([np.ones((len(scale), 2)),
+                                         np.repeat(scale[:, None], 2, axis=1)], axis=1)
+        covariance = P * velocity_scale[:, :, None] * velocity_scale[:, None, :]
+        points = self._x[:, :2]
         ego_known = ego_speed_mps is not None
         estimates = []
         for i, book in enumerate(self._books):
-            x, y, vx, vy = (float(v) for v in self._x[i])
+            vx, vy = (float(v) for v in self._x[i, 2:])
             if not book.confirmed:
                 state = STATE_TENTATIVE
             else:
                 state = STATE_CONFIRMED if book.missed_frames == 0 else STATE_COASTING
+            length, width, _ = class_size(book.class_name)
+            measured_width = book.measured_width_m
             estimates.append(TrackEstimate(
                 id=book.id, class_name=book.class_name, state=state,
-                longitudinal_m=x, lateral_m=y,
+                longitudinal_m=float(points[i, 0]), lateral_m=float(points[i, 1]),
                 velocity_longitudinal_mps=vx, velocity_lateral_mps=vy,
                 position_std_m=float(np.sqrt(largest[i])),
-                velocity_longitudinal_std_mps=float(velocity_std[i, 0]),
-                velocity_lateral_std_mps=float(velocity_std[i, 1]),
+                velocity_longitudinal_std_mps=float(np.sqrt(covariance[i, 2, 2])),
+                velocity_lateral_std_mps=float(np.sqrt(covariance[i, 3, 3])),
                 absolute_velocity_valid=ego_known,
                 absolute_velocity_longitudinal_mps=vx + ego_speed_mps if ego_known else 0.0,
                 absolute_velocity_lateral_mps=vy if ego_known else 0.0,
                 age_frames=book.age_frames, missed_frames=book.missed_frames,
-                last_measurement=book.last_measurement))
+                last_measurement=book.last_measurement,
+                longitudinal_std_m=float(np.sqrt(a[i])), lateral_std_m=float(np.sqrt(d[i])),
+                covariance=tuple(float(v) for v in covariance[i].ravel()),
+                length_m=length,
+                width_m=measured_width if math.isfinite(measured_width) else width))
         return estimates
-
-
-def _diag2(std):
-    """(..., 2) standard deviations -> (..., 2, 2) diagonal covariances."""
-    out = np.zeros(std.shape + (2,))
-    out[..., 0, 0] = std[..., 0] ** 2
-    out[..., 1, 1] = std[..., 1] ** 2
-    return out

@@ -7,7 +7,8 @@ nominal KITTI period, and no oxts, so no ego speed.
 
 The lead car is found from image evidence alone, not from the tracker: in each frame, the
 nearest Car detection whose box spans the principal point's column and whose range is
-OK. The check counts the distinct track ids that the lead car's detection updated.
+usable (OK, or cut off by the image bottom or side). The check counts the distinct
+track ids that the lead car's detection updated.
 
 Detections are cached per drive (JSON, keyed by the model file) because the detector takes
 most of the time and does not change between tracker runs.
@@ -17,10 +18,12 @@ import json
 from pathlib import Path
 
 from safedrive_common.kitti import read_raw_camera_calibration
-from safedrive_common.scenarios import Measurement, STATUS_OK
+from safedrive_common.scenarios import (
+    Measurement, STATUS_CUT_OFF_BOTTOM, STATUS_OK, STATUS_TRUNCATED_SIDE)
 from safedrive_tracker.core import make_tracker, STATE_TENTATIVE, TrackerConfig
 
 NOMINAL_PERIOD_S = 0.1035   # KITTI raw camera period when timestamps.txt is missing
+LEAD_STATUSES = (STATUS_OK, STATUS_CUT_OFF_BOTTOM, STATUS_TRUNCATED_SIDE)
 
 
 @dataclass
@@ -82,11 +85,22 @@ def range_drive(drive_dir, detections):
     for boxes in detections:
         corners = np.array([[b.x1, b.y1, b.x2, b.y2] for b in boxes]).reshape(-1, 4)
         ranged = range_boxes(camera, corners, [b.class_name for b in boxes], config)
-        measurements = [Measurement(b.class_name, float(ranged.longitudinal_m[i]),
-                                    float(ranged.lateral_m[i]), int(ranged.status[i]),
-                                    source=b) for i, b in enumerate(boxes)]
+        nan = np.full(len(boxes), np.nan)
+        long_std = getattr(ranged, 'longitudinal_std_m', None)
+        lat_std = getattr(ranged, 'lateral_std_m', None)
+        width = getattr(ranged, 'width_m', None)
+        measurements = [Measurement(
+            b.class_name, float(ranged.longitudinal_m[i]), float(ranged.lateral_m[i]),
+            int(ranged.status[i]),
+            longitudinal_std_m=float((nan if long_std is None else long_std)[i]),
+            lateral_std_m=float((nan if lat_std is None else lat_std)[i]),
+            width_m=float((nan if width is None else width)[i]), source=b)
+            for i, b in enumerate(boxes)]
+        # The lead car close up is cut by the image bottom: ranging then measures it from
+        # its size (CUT_OFF_BOTTOM), still the lead car.
         candidates = [m for m in measurements if m.class_name == 'Car'
-                      and m.status == STATUS_OK and m.source.x1 < principal_x < m.source.x2]
+                      and m.status in LEAD_STATUSES
+                      and m.source.x1 < principal_x < m.source.x2]
         lead = min(candidates, key=lambda m: m.longitudinal_m, default=None)
         result.append((measurements, lead))
     return result

@@ -223,6 +223,7 @@ def _drop_tracks_on_ignored(kept, ignored, tracks, gate_m):
     """Tracks within the gate of an ignored truth and nearer to it than to any kept one."""
     if not ignored or not tracks:
         return tracks
+
     def nearest(track, objects):
         return min((math.hypot(track.longitudinal_m - o.face_xy[0],
                                track.lateral_m - o.face_xy[1]) for o in objects),
@@ -389,7 +390,7 @@ def table_rows(summaries):
 
 
 LEGEND = (
-    'truth: the labels\' near-face points; ranged: the label boxes through the ranging '
+    "truth: the labels' near-face points; ranged: the label boxes through the ranging "
     'core. MOTA/IDF1/id_sw/frag/MT/ML/FP: motmetrics, 2 m ground-plane gate, published '
     '(confirmed + coasting) tracks; false_tracks: published ids never matched; '
     'confirm_*_s: first frame of an object to its first match; vx/vy_rmse: relative '

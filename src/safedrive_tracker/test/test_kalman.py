@@ -20,18 +20,43 @@ def test_make_tracker_defaults_to_kalman():
 
 
 def test_states_go_tentative_confirmed_coasting_deleted():
-    tracker = make_tracker(TrackerConfig(max_missed_frames=4))
+    tracker = make_tracker(TrackerConfig(max_coast_s=0.35))
     states = []
-    for frame in range(3):
+    for frame in range(2):
         (track,) = tracker.update(0.1 * frame, [car(20.0)])
         states.append(track.state)
-    assert states == [STATE_TENTATIVE, STATE_TENTATIVE, STATE_CONFIRMED]
-    for frame in range(3, 6):
+    assert states == [STATE_TENTATIVE, STATE_CONFIRMED]   # two stamps 0.1 s apart
+    for frame in range(2, 5):
         (track,) = tracker.update(0.1 * frame, [])
         assert track.state == STATE_COASTING
-        assert track.missed_frames == frame - 2
-    assert tracker.update(0.6, []) == []          # 4th miss: deleted
-    assert track.age_frames == 5
+        assert track.missed_frames == frame - 1
+    assert tracker.update(0.5, []) == []          # 0.4 s unseen > 0.35 s: deleted
+    assert track.age_frames == 4
+
+
+def test_confirmation_counts_stamps_not_calls():
+    # The same frame delivered three times: one observation, no confirmation, no
+    # second track, no coasting. The old tracker confirmed on the third call.
+    tracker = make_tracker()
+    for _ in range(3):
+        (track,) = tracker.update(5.0, [car(20.0)])
+        assert track.state == STATE_TENTATIVE and track.missed_frames == 0
+    # 20 ms later (a second camera, a split message): still too soon to confirm.
+    (track,) = tracker.update(5.02, [car(20.0)])
+    assert track.state == STATE_TENTATIVE
+    (track,) = tracker.update(5.1, [car(20.0)])
+    assert track.state == STATE_CONFIRMED
+
+
+def test_coasting_is_counted_by_time():
+    # A 30 Hz stream: 8 frames without detections are 0.27 s, well inside max_coast_s;
+    # the old tracker deleted after 8 calls whatever their spacing.
+    tracker = make_tracker()
+    for frame in range(5):
+        tracker.update(frame / 30.0, [car(20.0)])
+    for frame in range(5, 14):
+        (track,) = tracker.update(frame / 30.0, [])
+    assert track.state == STATE_COASTING and track.missed_frames == 9
 
 
 def test_tentative_track_dies_quickly():
@@ -172,7 +197,8 @@ def test_one_frame_outlier_does_not_split_a_track(second_chance_gate_chi2, ids):
 
 @pytest.mark.parametrize('field, value', [('method', 'nearest'), ('gate_chi2', 0.0),
                                           ('max_missed_frames', -1),
-                                          ('confirmation_hits', 0),
+                                          ('confirmation_updates', 0),
+                                          ('max_ego_speed_mps', 0.0),
                                           ('max_time_gap_s', float('nan'))])
 def test_bad_configuration_names_the_setting(field, value):
     with pytest.raises(ValueError, match=field):

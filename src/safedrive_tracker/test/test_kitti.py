@@ -23,6 +23,8 @@ def test_lead_car_keeps_one_id_under_the_default_method(drive_0052):
     assert result.lead_detected >= 70
     assert result.lead_tracked == result.lead_detected
     assert len(result.ids) == 1
-    # Ego closes slowly on it: a few metres ahead, a small relative speed.
-    assert 3.0 < result.last_range_m < result.first_range_m < 8.0
+    # Ego closes slowly on it: a few metres ahead, a small relative speed. From frame 22
+    # the box is cut by the image bottom and ranging measures it from its size (2.8 m at
+    # the end; the old road-cue bound said 4.5 m).
+    assert 2.0 < result.last_range_m < result.first_range_m < 8.0
     assert abs(result.mean_velocity_mps) < 1.0

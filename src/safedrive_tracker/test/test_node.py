@@ -10,6 +10,7 @@ from safedrive_common.stamps import ns_to_stamp, stamp_to_ns
 from safedrive_common.testing import ManagedProcess, RosPeer, venv_script
 from safedrive_msgs.msg import RangedObject, RangedObjectArray, Track, TrackArray
 from safedrive_tracker.core import TrackerConfig
+from safedrive_tracker.node import NODE_PARAMETERS
 import yaml
 
 PARAMS = Path(__file__).resolve().parents[1] / 'config' / 'params.yaml'
@@ -82,7 +83,7 @@ def test_tracks_every_frame_with_stable_ids_velocity_and_resets(peer):
                                     ranged(30.0, 0.0, status=RangedObject.STATUS_ABOVE_HORIZON),
                                     ranged(float('nan'), 1.0)],
                             ego_speed_mps=10.0)
-            assert out.header.frame_id == 'camera_2'
+            assert out.header.frame_id == 'base_link'     # the vehicle frame, not the input's
             (track,) = out.tracks          # ABOVE_HORIZON and NaN ranges are never tracked
             ids.add(track.id)
         assert len(ids) == 1
@@ -92,6 +93,12 @@ def test_tracks_every_frame_with_stable_ids_velocity_and_resets(peer):
         assert track.absolute_velocity_longitudinal_mps == pytest.approx(8.0, abs=0.3)
         assert track.last_measurement.detection.size_x == 91.0   # the box that updated it
         assert track.age_frames == 11 and track.missed_frames == 0
+        # The full state covariance (x, y, vx, vy) and the object size go out too.
+        assert len(track.covariance) == 16
+        assert track.covariance[0] == pytest.approx(track.longitudinal_std_m ** 2)
+        assert track.covariance[5] == pytest.approx(track.lateral_std_m ** 2)
+        assert 0.0 < track.lateral_std_m < track.longitudinal_std_m < 1.0
+        assert track.length_m == pytest.approx(3.9) and track.width_m == pytest.approx(1.63)
 
         # A frame without detections is published too; the track coasts.
         out = peer.send(START_NS + 12 * PERIOD_NS, [])
@@ -108,7 +115,15 @@ def test_tracks_every_frame_with_stable_ids_velocity_and_resets(peer):
         (track,) = out.tracks
         assert track.id not in ids and track.state == Track.STATE_TENTATIVE
         assert track.velocity_longitudinal_mps == 0.0
-        assert peer.send(START_NS + PERIOD_NS, []).header.frame_id == 'camera_2'
+        assert peer.send(START_NS + PERIOD_NS, []).header.frame_id == 'base_link'
+        # An ego speed that is NaN or implausible (300 m/s) gives no absolute velocity; the
+        # old node published absolute_velocity_valid with NaN / 300 m/s in it.
+        for frame, speed in ((2, float('nan')), (3, 300.0), (4, float('inf'))):
+            out = peer.send(START_NS + frame * PERIOD_NS, [ranged(20.0, 0.5)],
+                            ego_speed_mps=speed)
+            (track,) = out.tracks
+            assert not track.absolute_velocity_valid
+        node.wait_for_line('max_ego_speed_mps', timeout=TIMEOUT_S)
         assert node.process.poll() is None
 
 
@@ -123,5 +138,5 @@ def test_bad_parameter_stops_the_node_with_a_clear_message():
 def test_params_yaml_holds_the_core_defaults():
     params = yaml.safe_load(PARAMS.read_text())['tracker']['ros__parameters']
     expected = asdict(TrackerConfig())
-    expected['max_ego_speed_age_s'] = 0.5
+    expected.update({name: default for name, default, _ in NODE_PARAMETERS})
     assert params == expected
