@@ -1,20 +1,26 @@
 """The whole graph on real data: a short piece of KITTI drive 0052, converted in the test.
 
-One graph session (emulator, five nodes, recorder) serves every check; the checks that
+One graph session (emulator, the graph's nodes, recorder) serves every check; the checks that
 kill a node come last.
 """
+import json
 import os
 from pathlib import Path
+import re
 import signal
 import subprocess
 import time
 
-import cv2
+import av
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 import pytest
+from rosbags.rosbag2 import Reader
 from safedrive_bringup.recording import read_recording, source_image_stamps
 from safedrive_bringup.report import write_report
 from safedrive_bringup.session import executable, GraphSession
+from safedrive_common.stamps import stamp_to_ns as stamp_ns
 
 FRAMES = 30   # 3 s of drive 0052: the ego car visibly closes in on the lead car
 DRIVE = 'raw/2011_09_26/2011_09_26_drive_0052_sync'
@@ -122,8 +128,93 @@ def test_demo_report_from_the_recorded_run(run, short_bag):
     assert files['summary'].read_text().startswith('frames in (camera images):')
     for name, path in files.items():
         assert path.stat().st_size > 0, name
-    video = cv2.VideoCapture(str(files['video']))
-    assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == recording.counts['image']
+    assert "ego speed source:                 the bag's /vehicle/twist (lidar:" in \
+        files['summary'].read_text()
+    with av.open(str(files['video'])) as video:   # H.264 that browsers play
+        stream = video.streams.video[0]
+        assert (stream.codec_context.name, stream.codec_context.pix_fmt) == ('h264', 'yuv420p')
+        assert sum(1 for _ in video.decode(stream)) == recording.counts['image']
+
+
+def decoded_topics(bag):
+    """{topic: [message]} decoded by mcap + mcap-ros2-support from the bag's own schemas
+    (what Foxglove does: nothing of this project's type store is used)."""
+    [mcap_file] = Path(bag).glob('*.mcap')
+    topics = {}
+    with open(mcap_file, 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for schema, channel, _, msg in reader.iter_decoded_messages(
+                topics=['/viz/image_markers', '/viz/tracks', '/tf_static']):
+            topics.setdefault(channel.topic, []).append((schema.name, msg))
+    return topics
+
+
+def test_the_recording_holds_overlays_markers_and_tf_that_decode(run):
+    """What the Foxglove layout shows: image markers, 3D markers, transforms, D."""
+    _, recording, images, out_dir = run
+    topics = decoded_topics(out_dir / 'recording')
+    image_markers = topics['/viz/image_markers']
+    assert {name for name, _ in image_markers} == {'visualization_msgs/msg/ImageMarker'}
+    stamps = {stamp_ns(m.header.stamp) for _, m in image_markers}
+    assert stamps <= set(images) | set(recording.messages['tracks'])
+    answered = [s for s in images if s in recording.messages['danger']]
+    assert len(stamps & set(answered)) >= len(answered) - 1, 'an overlay per answered frame'
+    assert all(m.header.frame_id == 'camera_optical_frame' and m.type == 2   # LINE_LIST
+               and len(m.points) == len(m.outline_colors) for _, m in image_markers)
+    assert sum(len(m.points) for _, m in image_markers) > 0
+    by_stamp = {stamp_ns(m.markers[0].header.stamp): m for _, m in topics['/viz/tracks']}
+    checked = 0
+    for stamp, tracks in recording.messages['tracks'].items():
+        if stamp in by_stamp:
+            markers = by_stamp[stamp].markers
+            assert markers[0].action == 3   # DELETEALL, then this frame's tracks
+            cubes = {m.id for m in markers if m.ns == 'tracks'}
+            assert cubes == {t.id for t in tracks.tracks}
+            assert all(m.header.frame_id == 'base_link' for m in markers[1:])
+            checked += 1
+    assert checked >= len(answered) - 1
+    edges = {(t.header.frame_id, t.child_frame_id) for _, m in topics['/tf_static']
+             for t in m.transforms}
+    # the viz node's mount edge, and the bag's KITTI chain replayed latched by the player
+    assert edges == {('base_link', 'camera_optical_frame'),
+                     ('camera_optical_frame', 'velodyne'), ('velodyne', 'imu'),
+                     ('imu', 'gps')}, edges
+    with Reader(out_dir / 'recording') as reader:
+        offered = {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
+    assert {q.durability.name for q in offered['/tf_static']} == {'TRANSIENT_LOCAL'}
+    # the player's offered QoS, not the recorder's best-effort subscription
+    assert {q.reliability.name for q in offered['/camera/image_raw']} == {'RELIABLE'}
+    layout = json.loads(LAYOUT.read_text())
+    shown = {LAYOUT_TOPIC.match(path).group(0) for path in _layout_topics(layout)}
+    assert shown <= set(offered), f'layout topics not recorded: {shown - set(offered)}'
+
+
+LAYOUT = Path(__file__).resolve().parents[1] / 'src' / 'safedrive_bringup' / 'config' \
+    / 'foxglove_layout.json'
+LAYOUT_TOPIC = re.compile(r'^/[^.]+')
+
+
+def _layout_topics(layout):
+    """Every topic (or message path) a panel of the Foxglove layout reads."""
+    for config in layout['configById'].values():
+        image = config.get('imageMode', {})
+        yield from (t for t in (image.get('imageTopic'), image.get('calibrationTopic')) if t)
+        yield from image.get('annotations', {})
+        yield from (t for t, c in config.get('topics', {}).items() if c.get('visible'))
+        yield from (p['value'] for p in config.get('paths', []))
+
+
+def test_the_foxglove_layout_is_whole():
+    layout = json.loads(LAYOUT.read_text())
+
+    def panels(node):
+        if isinstance(node, str):
+            return [node]
+        return panels(node['first']) + panels(node['second'])
+    assert sorted(panels(layout['layout'])) == sorted(layout['configById'])
+    kinds = {panel.split('!')[0] for panel in layout['configById']}
+    assert kinds == {'Image', '3D', 'Plot'}
+    assert '/danger.max_danger' in set(_layout_topics(layout))
 
 
 def sim_lines(out_dir, event):
@@ -184,3 +275,31 @@ def test_a_node_with_a_wrong_parameter_exits_with_a_clear_message(node, bad_para
     assert result.returncode == 2, output
     assert named in output and 'Traceback' not in output, output
     assert len(output.strip().splitlines()) <= 3, output
+
+
+@pytest.mark.parametrize('args, words', [
+    (['--rate', '0'], 'argument --rate: 0 must be > 0'),
+    (['--rate', '-2'], 'argument --rate: -2 must be > 0'),
+    (['--graph', '/no/such/graph.yaml'], '/no/such/graph.yaml'),
+    (['--bag', '/no/such/bag'], '/no/such/bag: not a rosbag2 folder'),
+])
+def test_demo_refuses_bad_arguments_before_anything_starts(tmp_path, args, words):
+    result = subprocess.run([executable('safedrive-demo'), '--out', str(tmp_path / 'out'),
+                             *args], capture_output=True, text=True, timeout=60,
+                            cwd=tmp_path)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert words in result.stderr and 'Traceback' not in result.stderr, result.stderr
+    assert not (tmp_path / 'out' / 'logs').exists(), 'the graph was started'
+
+
+def test_demo_default_bag_is_the_repositorys_from_any_directory(tmp_path, monkeypatch):
+    from safedrive_bringup import demo
+
+    calls = []
+    monkeypatch.setattr(demo, 'run_demo', lambda *args: calls.append(args) or 0)
+    monkeypatch.chdir(tmp_path)
+    assert demo.main(['--exclude-topic', '/vehicle/twist']) == 0
+    [(bag, _, rate, _, graph, exclude)] = calls
+    assert bag == Path(__file__).resolve().parents[1] / 'bags' / 'kitti_2011_09_26_drive_0052'
+    assert (bag / 'metadata.yaml').is_file()
+    assert (rate, graph, exclude) == (1.0, None, ['/vehicle/twist'])

@@ -21,6 +21,7 @@ TOPICS = {
     'danger': '/danger',
     'eba': '/eba/request',
     'twist': '/vehicle/twist',
+    'egomotion': '/egomotion',          # safedrive_egomotion (camera-only graph)
 }
 STAGE_CHAIN = ('image', 'detections', 'ranged', 'tracks', 'danger')
 
@@ -86,6 +87,17 @@ def iter_images(bag_path):
         for connection, _, raw in reader.messages(connections=connections):
             msg = reader.deserialize(raw, connection.msgtype)
             yield stamp_to_ns(msg.header.stamp), image_to_rgb(msg)
+
+
+def bag_custom_data(bag_path):
+    """The safedrive.* notes kitti2bag wrote into the bag's metadata ({} when none)."""
+    import yaml
+
+    metadata = Path(bag_path) / 'metadata.yaml'
+    if not metadata.is_file():
+        return {}
+    info = yaml.safe_load(metadata.read_text()).get('rosbag2_bagfile_information', {})
+    return dict(info.get('custom_data') or {})
 
 
 def source_image_stamps(bag_path):

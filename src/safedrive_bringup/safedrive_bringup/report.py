@@ -33,7 +33,21 @@ def latency_table(recording):
     return table
 
 
-def summarize(recording, source_stamps, device_levels=None):
+def ego_speed_source(recording, bag_notes=None):
+    """Where the graph's ego speed came from in this run, in words.
+
+    The camera when the egomotion node published (camera-only graph), else the bag's
+    /vehicle/twist as replayed (with kitti2bag's note of how it was made), else none.
+    """
+    if recording.counts.get('egomotion'):
+        return 'camera (safedrive_egomotion)'
+    if recording.counts.get('twist'):
+        note = (bag_notes or {}).get('safedrive.ego_speed_source')
+        return "the bag's /vehicle/twist" + (f' ({note})' if note else '')
+    return 'none (no egomotion and no /vehicle/twist in the recording)'
+
+
+def summarize(recording, source_stamps, device_levels=None, ego_source=None):
     """Figures of one run as a dict (see format_summary).
 
     Frames in = camera frames of the played bag; a frame counts as answered when a /danger
@@ -53,6 +67,7 @@ def summarize(recording, source_stamps, device_levels=None):
         'eba_requests': sum(1 for _, msg in recording.eba if msg.active),
         'max_danger': max((float(danger[s].max_danger) for s in answered), default=0.0),
         'latency': latency_table(recording),
+        'ego_speed_source': ego_source,
     }
 
 
@@ -70,6 +85,8 @@ def format_summary(summary):
         lines.append('level changes the device got:     ' + (', '.join(
             f'{k} {v}' for k, v in summary['device_levels'].items()) or 'none'))
     lines.append(f"EBA requests (active):            {summary['eba_requests']}")
+    if summary.get('ego_speed_source'):
+        lines.append(f"ego speed source:                 {summary['ego_speed_source']}")
     lines.append('latency on the recorder clock      frames   p50 ms   p95 ms   max ms')
     for name, (count, p50, p95, worst) in summary['latency'].items():
         lines.append(f'  {name:<31} {count:>6} {p50:>8.1f} {p95:>8.1f} {worst:>8.1f}')
@@ -147,12 +164,6 @@ def plot_birds_eye(recording, stamp, path, title=''):
     plt.close(fig)
 
 
-def _colour_bgr(d):
-    """Green (safe) to red (D = 10), as BGR for OpenCV."""
-    f = min(max(d / 10.0, 0.0), 1.0)
-    return (0, int(255 * (1 - f)), int(255 * f))
-
-
 def _label(bgr, text, bottom_left, colour, scale):
     """Text on a dark box, readable on sky and asphalt alike."""
     import cv2
@@ -164,50 +175,76 @@ def _label(bgr, text, bottom_left, colour, scale):
                 cv2.LINE_AA)
 
 
-def write_video(bag_path, recording, path, fps=10.0):
-    """The camera images with tracked boxes, ids, distances and D drawn on them (mp4)."""
+def _annotate(bgr, recording, stamp, index):
+    """Tracked boxes with '#id range D' (safedrive_viz's label and colour) and a status."""
     import cv2
+    from safedrive_viz.overlay import danger_bgr255, track_label
 
-    writer = None
+    danger = recording.messages['danger'].get(stamp)
+    valid = danger is not None and danger.valid
+    by_track = {o.track_id: o.danger for o in danger.objects} if valid else {}
+    tracks = recording.messages['tracks'].get(stamp)
+    for track in (tracks.tracks if tracks is not None else []):
+        box = track.last_measurement.detection
+        if track.missed_frames or not box.size_x > 0:
+            continue   # box is from an older frame
+        d = by_track.get(track.id)
+        colour = danger_bgr255(d)
+        x1, y1 = int(box.center_x - box.size_x / 2), int(box.center_y - box.size_y / 2)
+        x2, y2 = int(box.center_x + box.size_x / 2), int(box.center_y + box.size_y / 2)
+        cv2.rectangle(bgr, (x1, y1), (x2, y2), colour, 2)
+        label = f'{track.class_name} ' + track_label(track.id, track.longitudinal_m, d) \
+            + f' {track.lateral_m:+.1f}m'
+        _label(bgr, label, (x1, max(40, y1)), colour, 0.45)
+    status = 'no /danger for this frame' if danger is None else (
+        f'max D {danger.max_danger:.1f}  haptic {LEVEL_NAMES.get(danger.haptic_level)}'
+        + ('' if danger.valid else f'  INVALID: {danger.invalid_reason}'))
+    _label(bgr, f'frame {index}  {status}', (0, 26), (255, 255, 255), 0.6)
+
+
+def write_video(bag_path, recording, path, fps=10.0):
+    """The camera images, annotated, as H.264 (yuv420p, faststart) mp4 that browsers play.
+
+    Encoded with PyAV's libx264; yuv420p needs even sizes, so an odd last row or column
+    (KITTI's 375 rows) is padded with black. Returns the number of frames written.
+    """
+    import av
+
+    container = stream = None
     frames = 0
-    for stamp, rgb in iter_images(bag_path):
-        bgr = np.ascontiguousarray(rgb[..., ::-1])
-        if writer is None:
-            writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*'mp4v'), fps,
-                                     (bgr.shape[1], bgr.shape[0]))
-        danger = recording.messages['danger'].get(stamp)
-        by_track = {o.track_id: o for o in danger.objects} if danger is not None else {}
-        tracks = recording.messages['tracks'].get(stamp)
-        for track in (tracks.tracks if tracks is not None else []):
-            if track.missed_frames:
-                continue   # box is from an older frame
-            box = track.last_measurement.detection
-            d = by_track[track.id].danger if track.id in by_track else 0.0
-            x1, y1 = int(box.center_x - box.size_x / 2), int(box.center_y - box.size_y / 2)
-            x2, y2 = int(box.center_x + box.size_x / 2), int(box.center_y + box.size_y / 2)
-            cv2.rectangle(bgr, (x1, y1), (x2, y2), _colour_bgr(d), 2)
-            label = f'#{track.id} {track.class_name} {track.longitudinal_m:.1f}m ' \
-                    f'{track.lateral_m:+.1f}m D{d:.1f}'
-            _label(bgr, label, (x1, max(40, y1)), _colour_bgr(d), 0.45)
-        status = 'no /danger for this frame' if danger is None else (
-            f'max D {danger.max_danger:.1f}  haptic {LEVEL_NAMES.get(danger.haptic_level)}'
-            + ('' if danger.valid else f'  INVALID: {danger.invalid_reason}'))
-        _label(bgr, f'frame {frames}  {status}', (0, 26), (255, 255, 255), 0.6)
-        writer.write(bgr)
-        frames += 1
-    if writer is not None:
-        writer.release()
+    try:
+        for stamp, rgb in iter_images(bag_path):
+            bgr = np.ascontiguousarray(rgb[..., ::-1])
+            if container is None:
+                height, width = bgr.shape[0] + bgr.shape[0] % 2, bgr.shape[1] + bgr.shape[1] % 2
+                container = av.open(str(path), 'w', options={'movflags': '+faststart'})
+                stream = container.add_stream('libx264', rate=int(round(fps)))
+                stream.width, stream.height, stream.pix_fmt = width, height, 'yuv420p'
+                stream.options = {'crf': '23', 'preset': 'veryfast'}
+            _annotate(bgr, recording, stamp, frames)
+            padded = np.zeros((stream.height, stream.width, 3), np.uint8)
+            padded[:bgr.shape[0], :bgr.shape[1]] = bgr
+            frame = av.VideoFrame.from_ndarray(padded, format='bgr24')
+            container.mux(stream.encode(frame))
+            frames += 1
+        if container is not None:
+            container.mux(stream.encode(None))   # flush the encoder
+    finally:
+        if container is not None:
+            container.close()
     return frames
 
 
 def write_report(recording_path, out_dir, source_bag, device_levels=None, video=True):
     """All demo outputs for the recorded run; returns (summary, {name: path})."""
-    from safedrive_bringup.recording import read_recording, source_image_stamps
+    from safedrive_bringup.recording import (bag_custom_data, read_recording,
+                                             source_image_stamps)
 
     out_dir = Path(out_dir)
     recording = read_recording(recording_path)
     source_stamps = source_image_stamps(source_bag)
-    summary = summarize(recording, source_stamps, device_levels)
+    summary = summarize(recording, source_stamps, device_levels,
+                        ego_speed_source(recording, bag_custom_data(source_bag)))
     files = {'summary': out_dir / 'summary.txt', 'timeline': out_dir / 'danger_timeline.png'}
     files['summary'].write_text(format_summary(summary) + '\n')
     plot_timeline(recording, source_stamps, files['timeline'])
