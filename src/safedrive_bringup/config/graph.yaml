@@ -34,3 +34,5 @@ processes:
     respawn_delay: 1.0
     parameters:
       port: ${HAPTICS_PORT}
+  - name: viz                  # image overlays, 3D markers, camera TF (Foxglove, RViz)
+    node: safedrive-viz
