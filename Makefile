@@ -5,8 +5,9 @@ VENV := .venv
 PY := $(VENV)/bin/python
 BAG ?= bags/kitti_2011_09_26_drive_0052
 OUT ?= out
-# make demo CAMERA_ONLY=1: the graph with the camera as the only ego-speed source.
-DEMO_GRAPH := $(if $(filter 1,$(CAMERA_ONLY)),--graph src/safedrive_bringup/config/graph_camera_only.yaml)
+# make demo CAMERA_ONLY=1: the graph with the camera as the only ego-speed source (the
+# bag's /vehicle/twist is not played; the graph would not read it anyway).
+DEMO_GRAPH := $(if $(filter 1,$(CAMERA_ONLY)),--graph src/safedrive_bringup/config/graph_camera_only.yaml --exclude-topic /vehicle/twist)
 
 # DDS never leaves this machine; each make run gets its own domain unless the user set one.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST

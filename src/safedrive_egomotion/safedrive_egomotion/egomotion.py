@@ -35,13 +35,16 @@ class EgoMotionConfig:
     camera_pitch_rad: float = 0.0       # expected pitch to the road (KITTI: level mount)
     camera_pitch_std_rad: float = 0.0087  # body pitch under braking, load: about 0.5 deg
     pitch_change_std_rad: float = 0.005  # per frame, from bumps: about 0.3 degree
+    camera_roll_rad: float = 0.0        # calibrated roll to the road about the optical axis
+    camera_roll_std_rad: float = 0.02   # road cross-slope (2.5 %) and body roll: ~1 degree
     downscale_levels: int = 1           # image halved this often (pyrDown) before use
     road_max_distance_m: float = 30.0   # farther road moves too little to measure
     road_min_distance_m: float = 3.0    # nearer: a hood or bumper may be in view
     road_half_width_m: float = 8.0      # lateral corridor: road, kerbs, pavement
     box_margin_px: float = 8.0          # detections' boxes grown by this [camera px]
     max_features: int = 300
-    feature_quality: float = 0.01       # Shi-Tomasi: relative to the strongest corner
+    feature_quality: float = 0.001      # Shi-Tomasi, relative: low, as min_texture is the
+    #                                     absolute floor (one truck edge must not set it)
     min_feature_distance_px: int = 6    # [processed px]
     min_texture: float = 1e-3           # LK minEigThreshold: below it a corner is too flat
     lk_window_px: int = 21              # [processed px]
@@ -55,6 +58,8 @@ class EgoMotionConfig:
     max_dt_s: float = 0.5               # older image farther back: no estimate
     max_speed_mps: float = 70.0
     max_acceleration_mps2: float = 10.0  # 1 g: no car speeds up or brakes harder
+    reversal_min_speed_mps: float = 0.3  # forward <-> reverse needs a standstill between
+    direction_memory_s: float = 2.0     # ... unless nothing valid was seen for this long
 
 
 def validate_config(config):
@@ -62,7 +67,8 @@ def validate_config(config):
     positive = ('camera_height_m', 'road_max_distance_m', 'road_half_width_m',
                 'lk_window_px', 'noise_px', 'max_speed_std_mps', 'max_dt_s',
                 'max_speed_mps', 'standstill_flow_px', 'max_forward_backward_px',
-                'camera_pitch_std_rad', 'pitch_change_std_rad', 'max_acceleration_mps2')
+                'camera_pitch_std_rad', 'pitch_change_std_rad', 'max_acceleration_mps2',
+                'camera_roll_std_rad', 'reversal_min_speed_mps', 'direction_memory_s')
     for name in positive:
         if not getattr(config, name) > 0:
             raise ValueError(f'{name} = {getattr(config, name)}; expected > 0')
@@ -150,12 +156,18 @@ class EgoMotionEstimator:
         self._start = None        # (last fit's parameters, its dt): predicts the next
         self._last_homography = None
         self._last_valid = None   # (stamp_s, speed_mps, speed_std_mps)
+        self._direction = None    # (stamp_s, +1 forward / -1 reverse) of the last motion
+        criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.01)
         self._lk = dict(winSize=(config.lk_window_px, config.lk_window_px),
                         maxLevel=config.lk_levels, minEigThreshold=config.min_texture,
-                        criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01))
+                        criteria=criteria)
+        # After warping by a predicted motion the residual flow is a few pixels: one
+        # pyramid level is enough (and half the cost).
+        self._lk_predicted = dict(self._lk, maxLevel=min(1, config.lk_levels))
 
     def reset(self):
         self._previous, self._start, self._last_valid = None, None, None
+        self._direction = None
         self._pitch = self.config.camera_pitch_rad
 
     def _prepare(self, image):
@@ -194,7 +206,14 @@ class EgoMotionEstimator:
                 mask[a[1]:b[1] + 1, a[0]:b[0] + 1] = 0
         return mask
 
-    def track(self, older, newer, mask, prediction=None):
+    def corners(self, older, mask):
+        c = self.config
+        corners = cv2.goodFeaturesToTrack(older, c.max_features, c.feature_quality,
+                                          c.min_feature_distance_px, mask=mask, blockSize=5)
+        return np.empty((0, 2), np.float32) if corners is None \
+            else corners.reshape(-1, 2).astype(np.float32)
+
+    def track(self, older, newer, mask, prediction=None, corners=None):
         """(older points, newer points) of corners tracked both ways, processed pixels.
 
         prediction: a homography from the older to the newer image (the last motion).
@@ -203,11 +222,9 @@ class EgoMotionEstimator:
         change between frames biases the windows.
         """
         c = self.config
-        corners = cv2.goodFeaturesToTrack(older, c.max_features, c.feature_quality,
-                                          c.min_feature_distance_px, mask=mask, blockSize=5)
-        if corners is None or len(corners) < 3:
+        corners = self.corners(older, mask) if corners is None else corners
+        if len(corners) < 3:
             return np.empty((0, 2)), np.empty((0, 2))
-        corners = corners.reshape(-1, 2).astype(np.float32)
         if prediction is None:
             source, start = older, corners
         else:
@@ -219,12 +236,14 @@ class EgoMotionEstimator:
             corners, start = corners[inside], start[inside]
             if len(corners) < 3:
                 return np.empty((0, 2)), np.empty((0, 2))
+        lk = self._lk if prediction is None else self._lk_predicted
         forward, status, _ = cv2.calcOpticalFlowPyrLK(source, newer, start, start.copy(),
                                                       flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
-                                                      **self._lk)
+                                                      **lk)
+        # Backwards from where it landed; a track that does not return is unreliable.
         back, status_back, _ = cv2.calcOpticalFlowPyrLK(newer, source, forward, start.copy(),
                                                         flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
-                                                        **self._lk)
+                                                        **lk)
         error = np.linalg.norm((back - start).reshape(-1, 2), axis=1)
         keep = (status.ravel() == 1) & (status_back.ravel() == 1) \
             & (error < c.max_forward_backward_px)
@@ -247,9 +266,10 @@ class EgoMotionEstimator:
         if self._start is not None:
             # The last motion, rescaled to this interval, predicts this one.
             ratio = dt / self._start[1]
-            distance, yaw, pitch, change = self._start[0]
+            distance, yaw, _, _, roll = self._start[0]
             prediction = road_homography(self.Ks, self.config.camera_height_m,
-                                         distance * ratio, yaw * ratio, self._pitch, 0.0)
+                                         distance * ratio, yaw * ratio, self._pitch, 0.0,
+                                         roll)
         if prediction is not None:
             older, newer = self.track(previous[0], grey, mask, prediction)
         else:
@@ -269,15 +289,17 @@ class EgoMotionEstimator:
         one that tracks the most corners wins.
         """
         best = (np.empty((0, 2)), np.empty((0, 2)))
-        for speed in SEARCH_SPEEDS_MPS:
-            if speed > self.config.max_speed_mps:
-                break
+        corners = self.corners(older, mask)
+        speeds = [v for v in SEARCH_SPEEDS_MPS if v <= self.config.max_speed_mps]
+        if self._last_valid is not None:   # the last speed seen is the likeliest
+            speeds.sort(key=lambda v: abs(v - self._last_valid[1]))
+        for speed in speeds:
             prediction = None if speed == 0 else road_homography(
                 self.Ks, self.config.camera_height_m, speed * dt, 0.0, self._pitch, 0.0)
-            tracked = self.track(older, newer, mask, prediction)
+            tracked = self.track(older, newer, mask, prediction, corners)
             if len(tracked[0]) > len(best[0]):
                 best = tracked
-            if len(best[0]) >= 0.5 * self.config.max_features:
+            if len(best[0]) >= 0.8 * len(corners):
                 break
         return best
 
@@ -293,7 +315,9 @@ class EgoMotionEstimator:
         # to frame it would random-walk while the car is slow and pitch unobservable.
         settings = FitSettings(noise_px=c.noise_px, pitch_prior_rad=c.camera_pitch_rad,
                                pitch_prior_std_rad=c.camera_pitch_std_rad,
-                               pitch_change_std_rad=c.pitch_change_std_rad)
+                               pitch_change_std_rad=c.pitch_change_std_rad,
+                               roll_prior_rad=c.camera_roll_rad,
+                               roll_prior_std_rad=c.camera_roll_std_rad)
         fit = fit_plane_motion(self.Ks, c.camera_height_m, older, newer, settings,
                                start=None)
         inliers = int(np.count_nonzero(fit.inliers))
@@ -327,6 +351,13 @@ class EgoMotionEstimator:
             if abs(speed - self._last_valid[1]) > allowed:
                 problem = (f'implausible acceleration: {self._last_valid[1]:.2f} -> '
                            f'{speed:.2f} m/s in {elapsed:.2f} s')
+        if problem is None and remember and self._direction is not None \
+                and stamp_s - self._direction[0] <= c.direction_memory_s \
+                and speed * self._direction[1] < 0 and abs(speed) > c.reversal_min_speed_mps:
+            # A car changes between forward and reverse only through a standstill (a gear
+            # change); a reversal seen without one is the features following a vehicle.
+            problem = (f'direction reversal without standstill: {speed:.2f} m/s after '
+                       f'moving {"forward" if self._direction[1] > 0 else "backward"}')
         if problem is not None:
             self._start = None
             result.reason = problem
@@ -342,6 +373,10 @@ class EgoMotionEstimator:
         result.pitch_std_rad = math.sqrt(variance[2] + variance[3])
         self._pitch = result.pitch_rad
         result.standstill = result.median_flow_px < c.standstill_flow_px
+        if result.standstill:
+            self._direction = None
+        elif abs(speed) > c.reversal_min_speed_mps:
+            self._direction = (stamp_s, 1 if speed > 0 else -1)
         if result.standstill:
             result.speed_mps, result.yaw_rate_radps = 0.0, 0.0
             result.speed_std_mps = math.hypot(speed_std, speed)

@@ -23,6 +23,10 @@ ESTIMATOR_PARAMETERS = (
      'how far the pitch may be off that calibration (body pitch) [rad]'),
     ('pitch_change_std_rad', CONFIG.pitch_change_std_rad,
      'expected pitch change between two frames (bumps) [rad]'),
+    ('camera_roll_rad', CONFIG.camera_roll_rad,
+     'calibrated camera roll to the road about the optical axis [rad]: the roll prior'),
+    ('camera_roll_std_rad', CONFIG.camera_roll_std_rad,
+     'how far the road may be tilted sideways against it (cross-slope, body roll) [rad]'),
     ('downscale_levels', CONFIG.downscale_levels,
      'the image is halved this often before tracking (1: 621x188 for KITTI)'),
     ('road_max_distance_m', CONFIG.road_max_distance_m,
@@ -58,6 +62,10 @@ ESTIMATOR_PARAMETERS = (
     ('max_acceleration_mps2', CONFIG.max_acceleration_mps2,
      'a speed change beyond this (plus 3 sigma) since the last valid estimate is '
      'implausible: invalid [m/s^2]'),
+    ('reversal_min_speed_mps', CONFIG.reversal_min_speed_mps,
+     'forward <-> reverse faster than this without a standstill between: invalid [m/s]'),
+    ('direction_memory_s', CONFIG.direction_memory_s,
+     'the driving direction is remembered this long without valid estimates [s]'),
 )
 NODE_PARAMETERS = (
     ('frame_id', 'base_link', 'frame of the published twist and egomotion'),

@@ -8,7 +8,7 @@ so far road rows are not aliased. Everything above the road (the sky) is a flat 
 import cv2
 import numpy as np
 
-from safedrive_egomotion.plane_motion import rot_x, rot_y
+from safedrive_egomotion.plane_motion import rot_x, rot_y, rot_z
 
 # KITTI 2011_09_26 P_rect_02 intrinsics and image size (shared/kitti/README.md).
 KITTI_K = np.array([[721.5377, 0.0, 609.5593], [0.0, 721.5377, 172.854], [0.0, 0.0, 1.0]])
@@ -40,7 +40,7 @@ def scaled_intrinsics(K, factor):
 
 
 def render_road(texture, K=KITTI_K, size=KITTI_SIZE, height_m=1.65, pitch_rad=0.0,
-                position_m=(0.0, 0.0), yaw_rad=0.0, supersample=2):
+                position_m=(0.0, 0.0), yaw_rad=0.0, roll_rad=0.0, supersample=2):
     """Image (H, W) uint8 of the textured road seen by the camera at `position_m`.
 
     position_m: (x right, z forward) of the camera in the road frame of the texture;
@@ -52,8 +52,8 @@ def render_road(texture, K=KITTI_K, size=KITTI_SIZE, height_m=1.65, pitch_rad=0.
     # Texture (column a, row b) -> road point (x0 + a m, h, z0 + b m) -> camera -> pixel.
     M = np.array([[metres, 0.0, x0], [0.0, 0.0, height_m], [0.0, metres, z0]])
     camera = np.array([position_m[0], 0.0, position_m[1]])
-    # Road frame -> camera: Rx(pitch) Ry(-yaw)^T (P - c); Ry(-yaw)^T = Ry(yaw).
-    rotation = rot_x(pitch_rad) @ rot_y(yaw_rad)
+    # Road frame -> camera: Rx(pitch) Rz(roll) Ry(-yaw)^T (P - c); Ry(-yaw)^T = Ry(yaw).
+    rotation = rot_x(pitch_rad) @ rot_z(roll_rad) @ rot_y(yaw_rad)
     G = Kh @ rotation @ (M - np.outer(camera, [0.0, 0.0, 1.0]))
     image = cv2.warpPerspective(pixels, G, (width, height), flags=cv2.INTER_LINEAR,
                                 borderMode=cv2.BORDER_CONSTANT, borderValue=SKY_GREY)

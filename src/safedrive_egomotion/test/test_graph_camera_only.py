@@ -16,8 +16,10 @@ def remaps(spec):
 
 def test_tracker_and_danger_read_the_camera_twist_and_never_the_bag_one():
     specs = {s.name: s for s in load_graph(GRAPH, {'HAPTICS_PORT': '/tmp/pty'})}
-    standard = {s.name for s in load_graph(STANDARD, {'HAPTICS_PORT': '/tmp/pty'})}
-    assert set(specs) == standard | {'egomotion'}
+    standard = {s.name: s for s in load_graph(STANDARD, {'HAPTICS_PORT': '/tmp/pty'})}
+    # The safety chain of graph.yaml, each node with the same parameters file.
+    for name in ('detect', 'ranging', 'tracker', 'danger', 'haptics'):
+        assert specs[name].argv[:6] == standard[name].argv[:6], name
     assert 'safedrive-egomotion' in specs['egomotion'].argv[0]
     camera_twist = remaps(specs['egomotion'])['vehicle/twist']
     assert camera_twist != '/vehicle/twist'

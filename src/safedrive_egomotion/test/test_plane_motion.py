@@ -4,25 +4,25 @@ import pytest
 
 from safedrive_egomotion.plane_motion import (apply_homography, fit_plane_motion, FitSettings,
                                               horizon_row, road_homography, road_points,
-                                              rot_x, rot_y)
+                                              rot_x, rot_y, rot_z)
 from safedrive_egomotion.synthetic import KITTI_K
 
 HEIGHT = 1.65
 
 
-def project(point, camera_position, yaw, pitch):
-    camera = KITTI_K @ rot_x(pitch) @ rot_y(yaw) @ (point - camera_position)
+def project(point, camera_position, yaw, pitch, roll=0.0):
+    camera = KITTI_K @ rot_x(pitch) @ rot_z(roll) @ rot_y(yaw) @ (point - camera_position)
     return camera[:2] / camera[2]
 
 
 def test_homography_moves_road_points_like_the_camera():
-    distance, yaw, pitch, change = 0.9, -0.01, 0.012, 0.002
+    distance, yaw, pitch, change, roll = 0.9, -0.01, 0.012, 0.002, 0.015
     chord = distance * np.array([-np.sin(yaw / 2), 0.0, np.cos(yaw / 2)])
-    H = road_homography(KITTI_K, HEIGHT, distance, yaw, pitch, change)
+    H = road_homography(KITTI_K, HEIGHT, distance, yaw, pitch, change, roll)
     for point in ([1.0, HEIGHT, 8.0], [-3.0, HEIGHT, 20.0], [4.0, HEIGHT, 6.5]):
         point = np.array(point)
-        older = project(point, np.zeros(3), 0.0, pitch)
-        newer = project(point, chord, yaw, pitch + change)
+        older = project(point, np.zeros(3), 0.0, pitch, roll)
+        newer = project(point, chord, yaw, pitch + change, roll)
         np.testing.assert_allclose(apply_homography(H, older[None])[0], newer, atol=1e-9)
 
 
@@ -45,8 +45,10 @@ def test_road_points_and_horizon():
     assert np.all(np.isnan(ground[1]))                   # above the horizon
 
 
-@pytest.mark.parametrize('truth', [(0.9, -0.005, 0.01, 0.001), (0.05, 0.002, -0.01, 0.0),
-                                   (2.5, 0.01, 0.02, -0.002)])
+@pytest.mark.parametrize('truth', [(0.9, -0.005, 0.01, 0.001, 0.0),
+                                   (0.05, 0.002, -0.01, 0.0, 0.0),
+                                   (2.5, 0.01, 0.012, -0.002, -0.015),
+                                   (0.9, 0.0, 0.0, 0.0, 0.02)])
 def test_fit_recovers_the_motion_from_noisy_points_with_outliers(truth):
     rng = np.random.default_rng(1)
     H = road_homography(KITTI_K, HEIGHT, *truth)
