@@ -16,8 +16,10 @@ ranging:
     robust_scale: 2.5
     class_switch_penalty: 6.0
     sigma_scale: 0.8               # sigma calibration (README)
-    cut_off_sigma_factor: 1.15     #   ... times this for bottom-cut boxes
-    truncated_sigma_factor: 2.5    #   ... and this for side-truncated ones
+    cut_off_sigma_factor: 0.7      #   ... times this for bottom-cut boxes
+    truncated_sigma_factor: 1.0    #   ... and this for side-truncated ones,
+    truncated_length_share: 0.3    #   plus this share of the class length
+    far_sigma_factor: 0.8          #   ... and this at 50 m (1 up to 25 m)
     longitudinal_std_floor_m: 0.15
     lateral_std_floor_m: 0.15
     estimate_pitch: true

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from safedrive_msgs.msg import RangedObjectArray
+from safedrive_ranging.memory import WidthMemory
 from safedrive_ranging.priors import GENERIC_PRIOR
 from safedrive_ranging.ranging import range_boxes, STATUS_OK
 
@@ -36,8 +37,11 @@ class PitchEstimate:
 class HorizonEstimator:
     """Stateful: range the frames of one camera in time order."""
 
-    def __init__(self, config, correlation_s=1.0, enabled=True, estimated_share=0.7):
+    def __init__(self, config, correlation_s=1.0, enabled=True, estimated_share=0.7,
+                 remember_widths=True):
         self.config = config
+        # Frame to frame, the widths of whole objects for when they are cut off.
+        self.memory = WidthMemory() if remember_widths else None
         self.correlation_s = correlation_s
         self.enabled = enabled
         # Estimated (not calibrated) when the posterior sigma is below this share of the
@@ -49,17 +53,29 @@ class HorizonEstimator:
 
     def reset(self):
         self.offset_px, self.variance_px2, self.last_stamp_s = 0.0, None, None
+        if self.memory is not None:
+            self.memory.reset()
 
     def range_frame(self, camera, boxes, class_names, stamp_s=None):
         """(RangingResult, PitchEstimate) of one frame."""
+        widths = (None, None, np.full(len(class_names), -1))
+        if self.memory is not None and self.config.method == 'fused':
+            widths = self.memory.lookup(boxes, class_names, stamp_s)
+        result, pitch = self._range_frame(camera, boxes, class_names, stamp_s, *widths[:2])
+        if self.memory is not None:
+            self.memory.update(camera, boxes, class_names, result, widths[2], stamp_s)
+        return result, pitch
+
+    def _range_frame(self, camera, boxes, class_names, stamp_s, width_m, width_std_m):
         prior_std = camera.focal_y * self.config.road_grade_std_rad
+        own = {'width_m': width_m, 'width_std_m': width_std_m}
         if not self.enabled or self.config.method != 'fused':
-            result = range_boxes(camera, boxes, class_names, self.config)
+            result = range_boxes(camera, boxes, class_names, self.config, **own)
             return result, PitchEstimate(camera.mount.pitch_rad,
                                          self.config.road_grade_std_rad, PITCH_CALIBRATED,
                                          0.0, 0)
         mean, var = self._predict(stamp_s, prior_std)
-        first = range_boxes(camera, boxes, class_names, self.config)
+        first = range_boxes(camera, boxes, class_names, self.config, **own)
         delta, delta_var = self._evidence(camera, boxes, first)
         info_prior = 1.0 / var
         w = np.where(np.isfinite(delta), 1.0 / delta_var, 0.0)
@@ -77,7 +93,8 @@ class HorizonEstimator:
         loo_total = total - wr
         loo = (info_prior * mean + (wr * d).sum() - wr * d) / loo_total
         result = range_boxes(camera, boxes, class_names, self.config,
-                             horizon_offset_px=loo, horizon_std_px=1.0 / np.sqrt(loo_total))
+                             horizon_offset_px=loo, horizon_std_px=1.0 / np.sqrt(loo_total),
+                             **own)
         self.offset_px, self.variance_px2 = float(estimate), float(1.0 / total)
         std = np.sqrt(self.variance_px2)
         source = PITCH_ESTIMATED if std < self.estimated_share * prior_std else \

@@ -92,11 +92,16 @@ class RangingConfig:
     # Calibration of the reported sigma (fitted on the even tracking sequences): a factor
     # on the cues' sigma, and a floor on longitudinal and lateral.
     sigma_scale: float = 0.8
-    # ... times these where the box is cut: the 68th percentile of |error| / sigma on the
-    # even tracking sequences was 1.1 (bottom) and 1.8-3.5 (side: the visible part's bottom
-    # is not the near face's).
-    cut_off_sigma_factor: float = 1.15
-    truncated_sigma_factor: float = 2.5
+    # ... times these where the box is cut (the 68th percentile of |error| / sigma on the
+    # even tracking sequences: 0.6 at the bottom with the width memory, 0.4-1.5 at a side),
+    # and for a box truncated at a side, plus this share of its class length (the part out
+    # of view may hold the near face: +0.7 m median error at 0-10 m).
+    cut_off_sigma_factor: float = 0.7
+    truncated_sigma_factor: float = 1.0
+    truncated_length_share: float = 0.3
+    # Far, the cue sigmas come out wide (68th percentile 0.8 at 30-50 m): the factor falls
+    # linearly from 1 at 25 m to this at 50 m.
+    far_sigma_factor: float = 0.8
     longitudinal_std_floor_m: float = 0.15
     lateral_std_floor_m: float = 0.15
     outside_tolerance: float = 1.0      # box edge beyond the image by this share of it
@@ -107,10 +112,11 @@ class RangingConfig:
             raise ValueError(f'method {self.method!r}; expected one of {METHODS}')
         for name in ('max_range_m', 'road_height_std_m', 'road_grade_std_rad',
                      'box_edge_std_px', 'row_std_px', 'robust_scale', 'sigma_scale',
-                     'cut_off_sigma_factor', 'truncated_sigma_factor'):
+                     'cut_off_sigma_factor', 'truncated_sigma_factor', 'far_sigma_factor'):
             if not getattr(self, name) > 0:
                 raise ValueError(f'{name} = {getattr(self, name)}; expected > 0')
         for name in ('cut_off_margin_px', 'side_margin_px', 'class_switch_penalty',
+                     'truncated_length_share',
                      'longitudinal_std_floor_m', 'lateral_std_floor_m', 'outside_tolerance'):
             if not getattr(self, name) >= 0:
                 raise ValueError(f'{name} = {getattr(self, name)}; expected >= 0')
@@ -149,19 +155,23 @@ class RangingResult:
 
 
 def range_boxes(camera, boxes, class_names, config=RangingConfig(), horizon_offset_px=None,
-                horizon_std_px=None):
+                horizon_std_px=None, width_m=None, width_std_m=None):
     """Range (N, 4) boxes (x1, y1, x2, y2 pixels) of classes `class_names` (KITTI names).
 
     `camera` is a camera_model.CameraModel; its image_size, when known, is used to flag
     boxes cut off by the image border. `horizon_offset_px` (scalar or (N,)): how many rows
     lower than calibrated the road's horizon is in this frame (camera pitched up), with
-    1-sigma `horizon_std_px`; by default 0 and fy * road_grade_std_rad.
+    1-sigma `horizon_std_px`; by default 0 and fy * road_grade_std_rad. `width_m` and
+    `width_std_m` ((N,), NaN = unknown): each object's own width where known (memory.py),
+    used instead of the class's.
     """
     boxes = np.asarray(boxes, float).reshape(-1, 4)
     n = len(boxes)
     if len(class_names) != n:
         raise ValueError(f'{len(class_names)} class names for {n} boxes')
     geometry = _box_geometry(camera, boxes, config)
+    geometry['own_width'] = np.full((2, n), np.nan) if width_m is None else \
+        np.array([np.broadcast_to(width_m, (n,)), np.broadcast_to(width_std_m, (n,))], float)
     x1, y1, x2, y2 = geometry['clipped'].T
     status = np.full(n, STATUS_OK, dtype=np.uint8)
     valid = geometry['valid']
@@ -234,8 +244,9 @@ def range_boxes(camera, boxes, class_names, config=RangingConfig(), horizon_offs
 
     factor = np.where(cut['left'] | cut['right'], config.truncated_sigma_factor,
                       np.where(cut['bottom'], config.cut_off_sigma_factor, 1.0))
+    lengths = np.array([p.length_m for p in _priors_of(class_used, config)])
     lon_std, lat_std = _sigmas(camera, geometry, depth, log_std * factor, cut, width_prior,
-                               config)
+                               lengths, config)
     with np.errstate(invalid='ignore'):
         width = np.where(side, width_prior, (x2 - x1) * depth / camera.K[0, 0])
     width[~ranged] = np.nan
@@ -324,6 +335,9 @@ def _size_cues(camera, geometry, priors, config):
                            np.minimum(np.abs(x1 - cx), np.abs(x2 - cx)) / fx)
     w = np.array([p.width_at(t) for p, t in zip(priors, tan_bearing)])
     w_std = np.array([p.width_std_at(t) for p, t in zip(priors, tan_bearing)])
+    own, own_std = geometry['own_width']
+    known = np.isfinite(own) & np.isfinite(own_std) & (own > 0) & (own_std > 0)
+    w, w_std = np.where(known, own, w), np.where(known, own_std, w_std)
     with np.errstate(divide='ignore', invalid='ignore'):
         width_l = np.log(fx * w / width_px)
         width_s = np.hypot(w_std / w, np.sqrt(2) * edge / width_px)
@@ -333,7 +347,8 @@ def _size_cues(camera, geometry, priors, config):
     # tail that made the fused estimate worse than the height cue alone on the even
     # tracking sequences (30-40 m: RMSE 4.9 m against 3.4 m). Near the axis it still tells
     # a van from a truck: class evidence (see _fuse_with_hypotheses).
-    class_width = np.where(tan_bearing < config.width_class_max_tan, width_l, np.nan)
+    class_width = np.where((tan_bearing < config.width_class_max_tan) & ~known, width_l,
+                           np.nan)
     width_l = np.where(cut['bottom'], width_l, np.nan)
     # Top: the top row's ray reaches the object's height (only for bottom-cut boxes of
     # classes taller than the camera; a lower roof's box top is its far edge).
@@ -434,14 +449,19 @@ def robust_fuse(cues, sigmas, scale=2.5, iterations=6):
     return mean, sigma, chi2, used
 
 
-def _sigmas(camera, geometry, depth, log_std, cut, width_prior, config):
+def _sigmas(camera, geometry, depth, log_std, cut, width_prior, lengths, config):
     """1-sigma longitudinal and lateral errors from the depth's and the box's."""
     x1, _, x2, y2 = geometry['clipped'].T
     fx = camera.K[0, 0]
-    lon = np.hypot(depth * log_std * config.sigma_scale, config.longitudinal_std_floor_m)
+    far = np.clip((depth - 25.0) / 25.0, 0.0, 1.0)
+    scale = config.sigma_scale * (1.0 - far * (1.0 - config.far_sigma_factor))
+    side = cut['left'] | cut['right']
+    hidden = np.where(side, config.truncated_length_share * lengths, 0.0)
+    lon = np.sqrt((depth * log_std * scale) ** 2 + hidden ** 2
+                  + config.longitudinal_std_floor_m ** 2)
     cx = camera.K[0, 2]
     tan_bearing = np.abs((x1 + x2) / 2 - cx) / fx
-    face = 0.25 * width_prior  # where on the near face the centre is: model error
+    face = 0.2 * width_prior  # where on the near face the centre is: model error
     face = np.where(cut['left'] | cut['right'], 0.5 * width_prior, face)
     lat = np.sqrt((tan_bearing * lon) ** 2 + (depth * config.box_edge_std_px / fx) ** 2
                   + face ** 2 + config.lateral_std_floor_m ** 2)

@@ -52,6 +52,10 @@ PARAMETERS = (
      'sigma factor for boxes cut off at the bottom (calibration)'),
     ('truncated_sigma_factor', CONFIG.truncated_sigma_factor,
      'sigma factor for boxes truncated at an image side (calibration)'),
+    ('truncated_length_share', CONFIG.truncated_length_share,
+     'sigma of a side-truncated box: plus this share of its class length'),
+    ('far_sigma_factor', CONFIG.far_sigma_factor,
+     'sigma factor at 50 m (falls linearly from 1 at 25 m; calibration)'),
     ('longitudinal_std_floor_m', CONFIG.longitudinal_std_floor_m,
      'smallest reported longitudinal sigma [m]'),
     ('lateral_std_floor_m', CONFIG.lateral_std_floor_m,
@@ -70,6 +74,7 @@ CONFIG_FIELDS = ('method', 'max_range_m', 'cut_off_margin_px', 'side_margin_px',
                  'road_height_std_m', 'road_grade_std_rad', 'row_std_px', 'box_edge_std_px',
                  'robust_scale', 'class_switch_penalty', 'sigma_scale',
                  'cut_off_sigma_factor', 'truncated_sigma_factor',
+                 'truncated_length_share', 'far_sigma_factor',
                  'longitudinal_std_floor_m', 'lateral_std_floor_m')
 
 
