@@ -231,8 +231,8 @@ class TrackerBase:
             self.reset()
             dt, new_stamp = 0.0, True
         self._last_stamp_s = stamp_s
-        usable = self._bounded(suppress_duplicates(
-            [m for m in measurements if usable_measurement(m)], self.config))
+        usable = suppress_duplicates(
+            self._bounded([m for m in measurements if usable_measurement(m)]), self.config)
         return self._step(dt, stamp_s, usable, self._plausible_ego_speed(ego_speed_mps),
                           new_stamp)
 
@@ -302,18 +302,18 @@ def suppress_duplicates(measurements, config):
     object must not become two tracks. The first of each group is kept."""
     if len(measurements) < 2 or config.duplicate_width_fraction <= 0.0:
         return measurements
+    from scipy.spatial import cKDTree
+
     z = np.array([[m.longitudinal_m, m.lateral_m] for m in measurements])
-    classes = np.array([m.class_name for m in measurements])
-    limit = np.array([class_size(c)[1] for c in classes]) * config.duplicate_width_fraction
+    limit = np.array([class_size(m.class_name)[1] for m in measurements]
+                     ) * config.duplicate_width_fraction
+    # Candidate pairs from a k-d tree: O(M log M), no M x M matrix.
+    pairs = cKDTree(z).query_pairs(float(limit.max()), output_type='ndarray')
     keep = np.ones(len(measurements), bool)
-    # Rows of at most 256 against all: memory stays O(256 M), not O(M^2).
-    for start in range(0, len(measurements), 256):
-        rows = slice(start, start + 256)
-        distance = np.hypot(*(z[rows, None, :] - z[None, :, :]).transpose(2, 0, 1))
-        same = (classes[rows, None] == classes[None, :]) & (distance < limit[rows, None])
-        index = np.arange(start, min(start + 256, len(measurements)))
-        earlier = np.arange(len(measurements))[None, :] < index[:, None]
-        keep[index[np.any(same & earlier, axis=1)]] = False
+    for i, j in pairs[np.argsort(pairs[:, 1], kind='stable')]:
+        if (measurements[i].class_name == measurements[j].class_name
+                and math.hypot(*(z[i] - z[j])) < min(limit[i], limit[j])):
+            keep[max(i, j)] = False
     return [m for m, k in zip(measurements, keep) if k]
 
 
