@@ -34,6 +34,9 @@ VEHICLE_CLASSES = ('Car', 'Van', 'Truck', 'Tram')   # detector classes that are 
 # KITTI devkit difficulty sets: (min box height px, max occlusion, max truncation).
 DIFFICULTIES = {'easy': (40.0, 0, 0.15), 'moderate': (25.0, 1, 0.30), 'hard': (25.0, 2, 0.50)}
 DISTANCE_BANDS_M = ((0.0, 20.0), (20.0, 30.0), (30.0, 50.0), (50.0, float('inf')))
+# Reference boxes on the unlabelled drives: the finest full-frame configuration, in fp32.
+REFERENCE = '1248x384:fp32'
+HEIGHT_BANDS_PX = ((60.0, 1e4), (30.0, 60.0), (0.0, 30.0))
 KITTI_DIR = Path(__file__).resolve().parents[4] / 'shared' / 'kitti'
 RAW_DAY = Path('raw') / '2011_09_26'
 LIDAR_DRIVES = ('2011_09_26_drive_0002_sync', '2011_09_26_drive_0052_sync')
@@ -190,12 +193,13 @@ def lidar_range_m(box, projected):
 
 
 def parse_config(spec, base):
-    """'832x256', '640x192+band128', optional ':int8'/':fp32' -> DetectorConfig."""
+    """'832x256', '640x192+band128', '640x192+band128x640', ':int8'/':fp32' -> config."""
     text, _, precision = spec.partition(':')
     size, _, band = text.partition('+band')
     width, height = (int(v) for v in size.lower().split('x'))
+    band_height, _, band_width = band.partition('x')
     return replace(base, input_width=width, input_height=height,
-                   band_height_px=int(band) if band else 0,
+                   band_height_px=int(band_height or 0), band_width_px=int(band_width or 0),
                    precision=precision or base.precision)
 
 
@@ -205,11 +209,12 @@ def time_ms(detector, rgb):
     return detections, 1e3 * (time.perf_counter() - start)
 
 
-def evaluate_configs(detectors, kitti_dir, lidar_step=3):
+def evaluate_configs(detectors, kitti_dir, lidar_step=3, reference=None):
     """Run every detector over the object frames and the lidar drives, interleaved."""
     stats = {name: VehicleStats() for name in detectors}
     times = {name: [] for name in detectors}
     far = {name: [] for name in detectors}
+    ranged = {name: [] for name in detectors}   # (reference height, bottom difference)
     warm = object_frames(Path(kitti_dir) / 'object' / 'training')[0][1]
     for detector in detectors.values():   # first runs allocate; keep them out of the times
         for _ in range(3):
@@ -223,18 +228,32 @@ def evaluate_configs(detectors, kitti_dir, lidar_step=3):
     for drive in LIDAR_DRIVES:
         for frame_name, rgb, points in raw_frames(kitti_dir, drive, lidar_step):
             projected = project(points)
+            reference_boxes = [d for d in reference.detect(rgb) if d.class_name in
+                               VEHICLE_CLASSES] if reference is not None else []
             for name, detector in detectors.items():
                 detections, ms = time_ms(detector, rgb)
                 times[name].append(ms)
-                for d in detections:
-                    range_m = lidar_range_m(_box(d), projected) \
-                        if d.class_name in VEHICLE_CLASSES else float('nan')
+                vehicles = [d for d in detections if d.class_name in VEHICLE_CLASSES]
+                for d in vehicles:
+                    range_m = lidar_range_m(_box(d), projected)
                     if range_m > 50.0:
                         far[name].append((frame_name, d, range_m))
-    return stats, times, far
+                if reference_boxes:
+                    ranged[name] += bottom_against(vehicles, reference_boxes)
+    return stats, times, far, ranged
 
 
-def format_tables(stats, times, far):
+def bottom_against(detections, reference):
+    """[(reference box height, y2 - reference y2)] of IoU >= 0.5 pairs."""
+    if not detections:
+        return []
+    pairs = _greedy_pairs(iou_matrix([_box(d) for d in reference],
+                                     [_box(d) for d in detections]))
+    return [(reference[r].y2 - reference[r].y1, detections[c].y2 - reference[r].y2)
+            for r, c, _ in pairs]
+
+
+def format_tables(stats, times, far, ranged):
     lines = ['vehicle recall at IoU >= 0.5 (found/labelled), KITTI object frames',
              f'{"config":<22}{"ms":>6}' + ''.join(f'{d:>11}' for d in DIFFICULTIES)
              + ''.join(f'{distance_band(lo):>11}' for lo, _ in DISTANCE_BANDS_M)
@@ -260,8 +279,22 @@ def format_tables(stats, times, far):
             cell = f'{np.sqrt(np.mean(band ** 2)):.1f} ({band.size})' if band.size else '-'
             row += f'{cell:>14}'
         lines.append(row)
+    lines += ['', f'box bottom against the {REFERENCE} boxes on raw drives 0002 + 0052 '
+              '(no labels there): median and p90 of |y2 - reference y2| [px] (n), by '
+              'reference box height']
+    lines.append(f'{"config":<22}' + ''.join(
+        f'{f"{lo:.0f}-{hi:.0f} px" if hi < 1e3 else f">{lo:.0f} px":>20}'
+        for lo, hi in HEIGHT_BANDS_PX))
+    for name, pairs in ranged.items():
+        row = f'{name:<22}'
+        for lo, hi in HEIGHT_BANDS_PX:
+            error = np.abs([e for h, e in pairs if lo <= h < hi])
+            cell = f'{np.median(error):.1f} {np.percentile(error, 90):.1f} ({error.size})' \
+                if error.size else '-'
+            row += f'{cell:>20}'
+        lines.append(row)
     lines += ['', 'vehicles found beyond 50 m (lidar range of the box) on raw drives '
-              '0002 and 0052 (every 3rd frame; no labels there)']
+              '0002 and 0052 (no labels there)']
     for name, hits in far.items():
         shown = ', '.join(f'{frame} {d.class_name} {r:.0f} m ({d.y2 - d.y1:.0f} px)'
                           for frame, d, r in hits[:6])
@@ -284,7 +317,8 @@ def main(argv=None):
     base = DetectorConfig(precision=args.precision, threads=args.threads, use_cuda=False)
     detectors = {spec: Detector(parse_config(spec, base)) for spec in args.configs.split(',')}
     print(f'precision {args.precision} unless named, {args.threads} onnxruntime thread(s)')
-    print(format_tables(*evaluate_configs(detectors, args.kitti, args.lidar_step)))
+    reference = Detector(parse_config(REFERENCE, base))
+    print(format_tables(*evaluate_configs(detectors, args.kitti, args.lidar_step, reference)))
     return 0
 
 

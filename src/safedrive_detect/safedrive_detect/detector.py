@@ -48,6 +48,10 @@ class DetectorConfig:
     # (multiple of 32; 0 = off) and its centre row as a fraction of the image height.
     band_height_px: int = 0
     band_centre_fraction: float = 0.48
+    # Its width in image columns (multiple of 32; 0 = the whole width), centred on the
+    # column band_centre_x_fraction of the width: far objects sit near the vanishing point.
+    band_width_px: int = 0
+    band_centre_x_fraction: float = 0.5
 
 
 @dataclass
@@ -80,9 +84,13 @@ def validate_config(config):
     if not isinstance(band, int) or band < 0 or band % 32:
         raise ValueError(f'band_height_px={band!r}: expected 0 (off) or a positive '
                          'multiple of 32')
-    if not 0.0 <= config.band_centre_fraction <= 1.0:
-        raise ValueError(f'band_centre_fraction={config.band_centre_fraction!r}: expected a '
-                         'value in [0, 1]')
+    band_width = config.band_width_px
+    if not isinstance(band_width, int) or band_width < 0 or band_width % 32:
+        raise ValueError(f'band_width_px={band_width!r}: expected 0 (whole width) or a '
+                         'positive multiple of 32')
+    for name in ('band_centre_fraction', 'band_centre_x_fraction'):
+        if not 0.0 <= getattr(config, name) <= 1.0:
+            raise ValueError(f'{name}={getattr(config, name)!r}: expected a value in [0, 1]')
 
 
 def read_names(path):
@@ -175,22 +183,25 @@ class Detector:
         np.multiply(self._canvas.transpose(2, 0, 1), np.float32(1 / 255), out=self._blob[0])
         return geometry, (width, height)
 
-    def band_rows(self, height):
-        """(first row, rows) of the horizon band in an image `height` rows tall."""
-        rows = min(self.config.band_height_px, height)
-        centre = self.config.band_centre_fraction * height
-        return int(np.clip(round(centre - rows / 2), 0, height - rows)), rows
+    def band_window(self, width, height):
+        """(first column, columns, first row, rows) of the horizon band in the image."""
+        def span(size, wanted, fraction):
+            count = min(wanted, size) if wanted else size
+            return int(np.clip(round(fraction * size - count / 2), 0, size - count)), count
+        config = self.config
+        return (span(width, config.band_width_px, config.band_centre_x_fraction)
+                + span(height, config.band_height_px, config.band_centre_fraction))
 
     def preprocess_band(self, rgb):
-        """The band's rows, unscaled, into a blob (width padded to a multiple of 32)."""
+        """The band's pixels, unscaled, into a blob (padded to multiples of 32)."""
         height, width = rgb.shape[:2]
-        first, rows = self.band_rows(height)
-        shape = (1, 3, self.config.band_height_px, -(-width // 32) * 32)
+        window = left, columns, top, rows = self.band_window(width, height)
+        shape = (1, 3, self.config.band_height_px, -(-columns // 32) * 32)
         if self._band_blob is None or self._band_blob.shape != shape:
             self._band_blob = np.full(shape, PAD_VALUE / 255, np.float32)
-        np.multiply(rgb[first:first + rows].transpose(2, 0, 1), np.float32(1 / 255),
-                    out=self._band_blob[0, :, :rows, :width])
-        return first, rows
+        np.multiply(rgb[top:top + rows, left:left + columns].transpose(2, 0, 1),
+                    np.float32(1 / 255), out=self._band_blob[0, :, :rows, :columns])
+        return window
 
     def infer(self, blob=None):
         return self.session.run(None, {INPUT_NAME: self._blob if blob is None else blob})
@@ -216,19 +227,26 @@ class Detector:
         boxes = np.clip(boxes, 0, [width, height, width, height])
         return boxes, best_score, self._needed_ids[best[keep]]
 
-    def band_candidates(self, raw_outputs, band, image_size):
+    def band_candidates(self, raw_outputs, window, image_size):
         """Candidates of the band pass in image px, without the boxes the band cuts."""
-        first, rows = band
+        left, columns, top, rows = window
+        width, height = image_size
         blob_height, blob_width = self._band_blob.shape[2:]
         boxes, scores, class_ids = self.candidates(
-            raw_outputs, (1.0, 0, 0, 0, -first), image_size, (blob_width, blob_height))
-        top_cut = first > 0
-        bottom_cut = first + rows < image_size[1]
-        # Clipped to the image: a box reaching the band's edge from inside shows as one
-        # whose edge lies on the band's first or last row.
-        keep = ~((top_cut & (boxes[:, 1] <= first + BAND_EDGE_PX))
-                 | (bottom_cut & (boxes[:, 3] >= first + rows - BAND_EDGE_PX)))
-        return boxes[keep], scores[keep], class_ids[keep]
+            raw_outputs, (1.0, 0, 0, -left, -top), image_size, (blob_width, blob_height))
+        # A box reaching past a band edge that is not the image's edge belongs to an
+        # object the band cuts (clipping to the image leaves the others alone).
+        edge = BAND_EDGE_PX
+        cut = np.zeros(len(boxes), bool)
+        if top > 0:
+            cut |= boxes[:, 1] <= top + edge
+        if top + rows < height:
+            cut |= boxes[:, 3] >= top + rows - edge
+        if left > 0:
+            cut |= boxes[:, 0] <= left + edge
+        if left + columns < width:
+            cut |= boxes[:, 2] >= left + columns - edge
+        return boxes[~cut], scores[~cut], class_ids[~cut]
 
     def postprocess(self, raw_outputs, geometry, image_size):
         return self.select(*self.candidates(raw_outputs, geometry, image_size))

@@ -2,13 +2,19 @@
 
 Thin wrapper around safedrive_detect.detector: parameters, message conversion, logging.
 """
+import os
+import re
+
 import numpy as np
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from safedrive_common.image import array_to_image, CHANNELS, image_to_rgb, ImageFormatError
 from safedrive_common.node_main import NodeConfigurationError, run_node
 from safedrive_common.params import declare, declare_all
 from safedrive_common.qos import IMAGE_PUBLISHER_QOS, IMAGE_SUBSCRIBER_QOS, RESULT_QOS
+from safedrive_common.stamps import stamp_to_ns
 from safedrive_detect.detector import Detector, DetectorConfig
+from safedrive_detect.stream import FrameGaps
 from safedrive_msgs.msg import Detection2D, Detection2DArray
 from sensor_msgs.msg import Image
 
@@ -36,6 +42,10 @@ PARAMETERS = (
      'second pass over this many image rows around the horizon at native resolution; 0 = off'),
     ('band_centre_fraction', DEFAULTS.band_centre_fraction,
      'centre row of that band as a fraction of the image height, 0..1'),
+    ('band_width_px', DEFAULTS.band_width_px,
+     'width of that band in image columns, multiple of 32; 0 = the whole width'),
+    ('band_centre_x_fraction', DEFAULTS.band_centre_x_fraction,
+     'centre column of that band as a fraction of the image width, 0..1'),
 )
 # Warm-up frame before 'ready': KITTI's size (other sizes only re-allocate on frame one).
 WARMUP_SIZE = (375, 1242)
@@ -43,6 +53,18 @@ WARMUP_RUNS = 3
 DEBUG_COLOURS = {'Car': (0, 200, 255), 'Van': (0, 140, 255), 'Truck': (255, 120, 0),
                  'Tram': (200, 0, 200), 'Misc': (160, 160, 160), 'Pedestrian': (255, 40, 40),
                  'Cyclist': (40, 255, 40)}
+
+
+def shared_memory_limit():
+    """The shared-memory segment size of the Fast DDS profile in use, in words."""
+    path = os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', '')
+    try:
+        with open(path) as profile:
+            found = re.search(r'<segment_size>\s*(\d+)\s*</segment_size>', profile.read())
+    except OSError:
+        found = None
+    return f'{int(found.group(1)) / 2 ** 20:.0f} MiB in {path}' if found else \
+        'the Fast DDS default (512 KiB)'
 
 
 def to_message(detection):
@@ -91,16 +113,43 @@ class DetectNode(Node):
         self.publisher = self.create_publisher(Detection2DArray, 'detections', RESULT_QOS)
         self.debug_publisher = self.create_publisher(
             Image, 'detections/image', IMAGE_PUBLISHER_QOS) if publish_debug else None
-        self.create_subscription(Image, 'camera/image_raw', self.on_image, IMAGE_SUBSCRIBER_QOS)
+        # Best-effort images that never arrive (one bigger than the transport carries, or
+        # a congested link) would vanish without a trace: DDS reports them as lost
+        # samples, and the node says so. (Frames its depth-1 queue replaces with a newer
+        # one while it is busy are not lost: that is the newest-frame policy.)
+        self.lost_images = 0
+        self.gaps = FrameGaps()
+        self.create_subscription(
+            Image, 'camera/image_raw', self.on_image, IMAGE_SUBSCRIBER_QOS,
+            event_callbacks=SubscriptionEventCallbacks(message_lost=self.on_images_lost))
         config = self.detector.config
         self.get_logger().info(
             f'ready: model {self.detector.model_path}, input {config.input_width}x'
-            f'{config.input_height}, band {config.band_height_px} rows, '
+            f'{config.input_height}, band {config.band_height_px} rows x '
+            f'{config.band_width_px or "all"} columns, '
             f'{config.threads} thread(s), providers {self.detector.session.get_providers()}, '
             f'warm-up {self.detector.last_timings_ms.get("inference", 0.0):.1f} ms inference, '
             f'debug image {"on" if publish_debug else "off"}')
 
+    def on_images_lost(self, info):
+        self.lost_images = int(info.total_count)
+        self.get_logger().warning(
+            f'{info.total_count_change} camera image(s) lost on the way here '
+            f'({info.total_count} since start, as DDS reports it): an image larger than the '
+            f'transport carries (Fast DDS shared-memory segment {shared_memory_limit()}) or '
+            'a congested link',
+            throttle_duration_sec=2.0)
+
     def on_image(self, msg):
+        missing = self.gaps.add(stamp_to_ns(msg.header.stamp))
+        if missing:
+            period_ms = self.gaps.period_ns() / 1e6
+            self.get_logger().warning(
+                f'{missing} camera frame(s) missing before this one ({self.gaps.missing_total} '
+                f'since start; image period {period_ms:.0f} ms): lost on the way (an image '
+                f'larger than the transport carries, Fast DDS shared-memory segment '
+                f'{shared_memory_limit()}) or skipped while this node was busy',
+                throttle_duration_sec=2.0)
         try:
             rgb = image_to_rgb(msg)
         except ImageFormatError as error:

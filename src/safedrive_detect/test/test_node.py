@@ -1,4 +1,5 @@
 """safedrive-detect as its own process, fed real KITTI frames over real DDS (loopback)."""
+import re
 import subprocess
 import time
 
@@ -86,8 +87,9 @@ def detect_process():
 
 
 @pytest.fixture(scope='module')
-def feeder(detect_process):
+def feeder(detect_process, kitti_dir):
     feeder = Feeder()
+    feeder.kitti_dir = kitti_dir
     assert feeder.spin_until(lambda: feeder.images.get_subscription_count() > 0), \
         'detect node never subscribed to camera/image_raw'
     yield feeder
@@ -150,3 +152,29 @@ def test_detections_are_empty_not_missing_on_a_blank_frame(feeder):
     ns_to_stamp(stamp, msg.header.stamp)
     assert feeder.send(msg, lambda: stamp in feeder.results)
     assert list(feeder.results[stamp].detections) == []
+
+
+def test_images_too_big_for_the_transport_are_logged_not_lost_silently(feeder, detect_process):
+    # 18 MB: more than the 16 MiB shared-memory segment of the shipped Fast DDS profile.
+    # Each such frame must come back as detections or be counted in a "lost" log line.
+    stamp, period = 1_317_000_300_000_000_000, 100_000_000
+    for i in range(4):   # a steady 10 Hz stream first: the node learns the period
+        assert feeder.send(_frame(feeder.kitti_dir, i, stamp + i * period),
+                           lambda: stamp + i * period in feeder.results)
+    big = array_to_image(np.full((1500, 4000, 3), 90, np.uint8), 'rgb8')
+    big_stamps = [stamp + (4 + i) * period for i in range(4)]
+    for big_stamp in big_stamps:
+        ns_to_stamp(big_stamp, big.header.stamp)
+        feeder.images.publish(big)
+        feeder.spin_until(lambda: big_stamp in feeder.results, 4.0)
+    after = stamp + 8 * period
+    assert feeder.send(_frame(feeder.kitti_dir, 8, after), lambda: after in feeder.results)
+    unanswered = sum(s not in feeder.results for s in big_stamps)
+    print(f'{unanswered} of 4 big frames unanswered')
+    if unanswered:
+        detect_process.wait_for_line('missing before this one', timeout=WAIT_S)
+    pattern = r'missing before this one \((\d+) since start'
+    missing = [int(n) for n in re.findall(pattern, detect_process.output())]
+    assert max(missing, default=0) >= unanswered
+    if unanswered:
+        assert '16 MiB in' in detect_process.output()   # names the limit it may have hit

@@ -53,3 +53,16 @@ def test_iou_and_nms():
     assert nms(boxes, scores, 0.7) == [0, 1, 2]
     groups = np.array(['Car', 'Truck', 'Car'])
     assert class_aware_nms(boxes, scores, groups, 0.5) == [0, 1, 2]
+
+
+def test_frame_gaps_count_missing_frames_from_the_stamps():
+    from safedrive_detect.stream import FrameGaps
+    gaps = FrameGaps()
+    period = 100_000_000
+    assert [gaps.add(i * period) for i in range(5)] == [0] * 5
+    assert gaps.add(8 * period) == 3          # frames 5, 6, 7 never came
+    assert gaps.add(9 * period) == 0
+    assert gaps.add(9 * period + 130_000_000) == 0   # jitter is no gap
+    assert gaps.add(0) == 0                   # a replay restarted: no gap, period relearnt
+    assert gaps.add(5 * period) == 0          # too little history to judge
+    assert gaps.missing_total == 3
