@@ -9,3 +9,4 @@ haptics:
     ack_timeout_s: 0.2
     reconnect_max_s: 2.0
     diagnostics_period_s: 1.0
+    eba_rate_hz: 10.0              # brake request state republished; offered deadline 0.3 s
