@@ -11,6 +11,11 @@
   <exec_depend>safedrive_msgs</exec_depend>
   <exec_depend>safedrive_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- graph.yaml runs safedrive-viz; the demo report reuses its labels and colours -->
+  <exec_depend>safedrive_viz</exec_depend>
+  <!-- demo: H.264 video (report.py), the played bag without --exclude-topic topics -->
+  <exec_depend>python3-av</exec_depend>
+  <exec_depend>safedrive_bag_tools</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
