@@ -152,12 +152,13 @@ class VizNode(Node):
         marker.scale = 2.0
         marker.lifetime = Duration(sec=0, nanosec=0)
         marker.outline_color = colour((1.0, 1.0, 1.0))
+        points, colours = [], []   # assigned once: each assignment checks the whole list
         for stroke in strokes:
             rgba = colour(stroke.rgb)
             for (x0, y0), (x1, y1) in stroke.segments:
-                marker.points += [Point(x=float(x0), y=float(y0)),
-                                  Point(x=float(x1), y=float(y1))]
-                marker.outline_colors += [rgba, rgba]
+                points += [Point(x=float(x0), y=float(y0)), Point(x=float(x1), y=float(y1))]
+                colours += [rgba, rgba]
+        marker.points, marker.outline_colors = points, colours
         return marker
 
     def marker_array(self, tracks_msg, views, ranged_msg):
