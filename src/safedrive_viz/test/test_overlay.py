@@ -68,3 +68,8 @@ def test_mount_transform_puts_the_camera_above_and_behind_the_bumper():
                                              [-1.65, 0, 0.65]]))
     with pytest.raises(ValueError, match='camera_height_m'):
         mount_transform(0.0, 1.0)
+
+
+def test_the_cost_tool_builds_real_frames():
+    from safedrive_viz import cost
+    assert cost.frame_cost_ms(track_count=3, frames=2) > 0
