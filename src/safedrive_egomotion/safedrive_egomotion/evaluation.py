@@ -150,6 +150,7 @@ class Summary:
     stopped_detected: int           # ... of which the estimate says standstill
     false_standstill: int           # standstill while the reference moves
     cpu_ms_mean: float
+    cpu_ms_median: float
     cpu_ms_p95: float
 
 
@@ -170,19 +171,21 @@ def summarise(evaluation, stopped_below_mps=0.2):
         stopped_reference=int(stopped.sum()), stopped_detected=int((stopped & still).sum()),
         false_standstill=int((~stopped & np.isfinite(ref) & still).sum()),
         cpu_ms_mean=float(cpu.mean()) if cpu.size else math.nan,
+        cpu_ms_median=float(np.median(cpu)) if cpu.size else math.nan,
         cpu_ms_p95=float(np.percentile(cpu, 95)) if cpu.size else math.nan)
 
 
 def format_table(summaries):
     lines = ['| data | pairs | valid | mean ref speed m/s | mean abs error m/s | % of ref | '
              'max abs error m/s | ref stopped: standstill detected | false standstill | '
-             'CPU ms/frame mean (p95) |', '|---|---|---|---|---|---|---|---|---|---|']
+             'CPU ms/frame mean / median / p95 |', '|---|---|---|---|---|---|---|---|---|---|']
     for s in summaries:
         lines.append(
             f'| {s.name} | {s.pairs} | {s.valid} | {s.mean_reference_mps:.2f} | '
             f'{s.mean_abs_error_mps:.3f} | {s.percent_of_reference:.1f} | '
             f'{s.max_abs_error_mps:.3f} | {s.stopped_detected} of {s.stopped_reference} | '
-            f'{s.false_standstill} | {s.cpu_ms_mean:.1f} ({s.cpu_ms_p95:.1f}) |')
+            f'{s.false_standstill} | {s.cpu_ms_mean:.1f} / {s.cpu_ms_median:.1f} / '
+            f'{s.cpu_ms_p95:.1f} |')
     return '\n'.join(lines)
 
 

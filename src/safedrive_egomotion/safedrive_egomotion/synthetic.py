@@ -59,9 +59,10 @@ def render_road(texture, K=KITTI_K, size=KITTI_SIZE, height_m=1.65, pitch_rad=0.
                                 borderMode=cv2.BORDER_CONSTANT, borderValue=SKY_GREY)
     # Pixels whose ray does not reach the road ahead are sky (the warp would mirror the
     # plane behind the camera into them).
-    u, v = np.meshgrid(np.arange(width), np.arange(height))
-    rays = np.stack([u, v, np.ones_like(u)], axis=-1).reshape(-1, 3) @ np.linalg.inv(Kh).T
-    down = (rays @ rotation)[:, 1].reshape(height, width)
+    # The ray's downward component in the road frame is linear in (u, v).
+    cu, cv, c0 = np.linalg.inv(Kh).T @ rotation[:, 1]
+    down = np.add.outer(cv * np.arange(height, dtype=np.float32) + c0,
+                        cu * np.arange(width, dtype=np.float32))
     image[down < 1e-3] = SKY_GREY
     return cv2.resize(image, size, interpolation=cv2.INTER_AREA)
 
