@@ -103,13 +103,14 @@ def test_a_respawned_node_keeps_the_device_in_fault_until_data_flows_then_ctrl_c
     with Rig(tmp_path, respawn=True) as rig:
         haptics = rig.pid('haptics')
         mark = rig.sim.mark()
+        killed_at = time.monotonic()
         os.kill(rig.pid('source'), signal.SIGKILL)
         rig.launch.wait_for_line('source was killed by signal 9 (SIGKILL): respawning in 1 s')
         rig.launch.wait_for_line('respawned source', timeout=TIMEOUT_S)
         back = rig.sim.events('level', mark, count=2, timeout=30.0)
         assert rig.levels(mark)[:2] == [('0', 'F', 'command'), ('F', '0', 'command')]
-        # F lasted at least the respawn delay, less the watchdog's 0.3 s before it.
-        assert float(back[1]['t_mono']) - float(back[0]['t_mono']) > 1.0 - 0.3 - 0.1
+        # "No danger" came back only once the respawned source (1 s later) was publishing.
+        assert float(back[1]['t_mono']) > killed_at + 1.0
         assert rig.pid('haptics') == haptics and alive(haptics)     # not restarted
         assert rig.launch.process.poll() is None
         mark = rig.sim.mark()
@@ -129,7 +130,8 @@ def test_without_respawn_the_launcher_stops_with_sigterm_and_the_device_stays_in
         assert rig.launch.process.wait(TIMEOUT_S) == 128 + 9, rig.launch.output()[-3000:]
         assert 'source was killed by signal 9 (SIGKILL): stopping the others' \
             in rig.launch.output()
-        assert 'haptics=143' in rig.launch.lines[-1]               # SIGTERM, not Ctrl-C
+        stopped = next(x for x in rig.launch.lines if x.startswith('[launch] stopped:'))
+        assert 'source=137' in stopped and 'haptics=143' in stopped   # SIGTERM, not Ctrl-C
         time.sleep(1.0)
         assert rig.levels(mark) == [('0', 'F', 'command')], rig.levels(mark)
 
