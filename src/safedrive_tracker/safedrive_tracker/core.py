@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from safedrive_common.kitti import CAMERA_TO_BUMPER_M
 from safedrive_common.scenarios import (
     Measurement, STATUS_CUT_OFF_BOTTOM, STATUS_OK, STATUS_TRUNCATED_SIDE)
 
@@ -185,14 +186,28 @@ def measurement_std(config, longitudinal_m, lateral_m):
     return sigma_long, sigma_lat
 
 
-def measurement_noise(config, measurements):
-    """(M, 2) 1-sigma noise: ranging's own where it reports one, else the model's."""
+def measurement_noise(config, measurements, camera_xy_m=(-CAMERA_TO_BUMPER_M, 0.0)):
+    """(M, 2) 1-sigma noise and (M,) x-y covariance of the measurements.
+
+    Where ranging reports sigmas they are used, and its longitudinal error is one of
+    depth: it moves the point along the line of sight from the camera, so x and y errors
+    are correlated (cov = sigma_x^2 * tan(bearing); ranging's lateral sigma holds the
+    tan(bearing) * sigma_x part). Else the model's, uncorrelated.
+    """
     z = np.array([[m.longitudinal_m, m.lateral_m] for m in measurements]).reshape(-1, 2)
     model = np.column_stack(measurement_std(config, z[:, 0], z[:, 1])).reshape(-1, 2)
     reported = np.array([[m.longitudinal_std_m, m.lateral_std_m] for m in measurements],
                         float).reshape(-1, 2)
     reported[~(reported > 0.0)] = np.nan           # 0 (a message's default) is unknown too
-    return np.where(np.isfinite(reported), reported, model)
+    std = np.where(np.isfinite(reported), reported, model)
+    both = np.all(np.isfinite(reported), axis=1)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        tan_bearing = (z[:, 1] - camera_xy_m[1]) / (z[:, 0] - camera_xy_m[0])
+    covariance = np.where(both & np.isfinite(tan_bearing),
+                          std[:, 0] ** 2 * np.nan_to_num(tan_bearing), 0.0)
+    # Keep R positive definite whatever the reported numbers.
+    limit = 0.99 * std[:, 0] * std[:, 1]
+    return std, np.clip(covariance, -limit, limit)
 
 
 class TrackerBase:

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
+from safedrive_common.kitti import CAMERA_TO_BUMPER_M
 from safedrive_tracker.core import (
     class_size, is_upper_bound, measurement_noise, STATE_COASTING, STATE_CONFIRMED,
     STATE_TENTATIVE, TrackerBase, TrackEstimate)
@@ -105,18 +106,20 @@ class KalmanTracker(TrackerBase):
             self._dt_s = dt
         self._stamp_s = stamp_s
         z = np.array([[m.longitudinal_m, m.lateral_m] for m in measurements]).reshape(-1, 2)
-        std = measurement_noise(self.config, measurements)
+        camera_xy = ((self.field_of_view.camera_x_m, self.field_of_view.camera_y_m)
+                     if self.field_of_view is not None else (-CAMERA_TO_BUMPER_M, 0.0))
+        std, cov_xy = measurement_noise(self.config, measurements, camera_xy)
         bound = np.array([is_upper_bound(m) for m in measurements], dtype=bool)
         width = np.array([m.width_m for m in measurements], float)
         classes = [m.class_name for m in measurements]
-        cue = (z, std, bound, width, classes)
+        cue = (z, std, cov_xy, bound, width, classes)
         pairs = self._associate(cue, self.config.gate_chi2)
         pairs += self._second_chance(pairs, cue)
         # A detection of a track already updated at this stamp (the same frame sent
         # again) is the same observation: no second update, no new track.
         repeated = {m for t, m, _ in pairs if self._books[t].last_update_s == stamp_s}
         pairs = [p for p in pairs if p[1] not in repeated]
-        consistency = self._correct(pairs, z, std, bound)
+        consistency = self._correct(pairs, z, std, cov_xy, bound)
         updated = {t: (m, face) for t, m, face in pairs}
         for index, book in enumerate(self._books):
             if index in updated:
@@ -199,11 +202,12 @@ class KalmanTracker(TrackerBase):
 
     def _pair_costs(self, tracks, cue, meas, gate_chi2):
         """Gated (track, measurement, face, cost) of `tracks` x `meas`, in blocks."""
-        z, std, bound, width, classes = cue
+        z, std, cov_xy, bound, width, classes = cue
         found = []
         if len(tracks) == 0 or len(meas) == 0:
             return found
         zm, rm, bm, wm = z[meas], std[meas] ** 2, bound[meas], width[meas]
+        cm_xy = cov_xy[meas]
         cm = np.array([classes[j] for j in meas])
         block = max(1, PAIRS_PER_CHUNK // len(meas))
         for start in range(0, len(tracks), block):
@@ -215,7 +219,7 @@ class KalmanTracker(TrackerBase):
             P = self._P[chunk]
             a = P[:, None, None, 0, 0] + jump_var[:, None, :, 0] + rm[None, :, None, 0]
             d = P[:, None, None, 1, 1] + jump_var[:, None, :, 1] + rm[None, :, None, 1]
-            b = np.broadcast_to(P[:, None, None, 0, 1], a.shape)
+            b = P[:, None, None, 0, 1] + cm_xy[None, :, None] + np.zeros_like(a)
             det = a * d - b * b
             mahalanobis = (d * y[..., 0] ** 2 - 2.0 * b * y[..., 0] * y[..., 1]
                            + a * y[..., 1] ** 2) / det
@@ -300,7 +304,7 @@ class KalmanTracker(TrackerBase):
             return []
         return self._associate(cue, self.config.second_chance_gate_chi2, tracks, meas)
 
-    def _correct(self, pairs, z, std, bound):
+    def _correct(self, pairs, z, std, cov_xy, bound):
         """Kalman update of the paired tracks; {track: (NIS, dof)} of their innovations."""
         if not pairs:
             return {}
@@ -321,6 +325,7 @@ class KalmanTracker(TrackerBase):
         variance[consistent_bound, 0] = NO_INFORMATION_STD_M ** 2
         R = np.zeros((len(tracks), 2, 2))
         R[:, 0, 0], R[:, 1, 1] = variance[:, 0], variance[:, 1]
+        R[:, 0, 1] = R[:, 1, 0] = np.where(consistent_bound, 0.0, cov_xy[meas])
         P = self._P[tracks]
         PHt = P[:, :, :2]                                   # P H^T, H = [I 0]
         S = P[:, :2, :2] + R
