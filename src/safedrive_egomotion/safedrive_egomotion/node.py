@@ -1,7 +1,8 @@
 """The safedrive-egomotion node: camera/image_raw + camera_info -> vehicle/twist, egomotion.
 
 Thin wrapper around safedrive_egomotion.egomotion: parameters, message conversion,
-logging. A valid estimate is published on both topics; an invalid one only on egomotion
+logging. With detections on, an image waits (at most until the next image) for the
+detections of the image before it, whose moving road users are masked out of the road. A valid estimate is published on both topics; an invalid one only on egomotion
 (valid=false, the reason, speed NaN) and never as a twist: the danger node then knows it
 has no ego speed instead of reading a made-up one.
 """
@@ -67,6 +68,7 @@ class EgoMotionNode(Node):
         self._camera_key = None
         self._previous_stamp_ns = None
         self._detections = deque(maxlen=DETECTIONS_KEPT)   # (stamp ns, boxes)
+        self._pending = None    # an image waiting for the older image's detections
         self._logged = set()
         self._valid_before = None
         self.egomotion_publisher = self.create_publisher(EgoMotion, 'egomotion', RESULT_QOS)
@@ -116,17 +118,24 @@ class EgoMotionNode(Node):
 
     def on_detections(self, msg):
         try:
-            self._detections.append((stamp_to_ns(msg.header.stamp), detection_boxes(msg)))
+            stamp_ns = stamp_to_ns(msg.header.stamp)
+            self._detections.append((stamp_ns, detection_boxes(msg)))
         except Exception as error:  # one bad message must not stop the node
             self._log_once(('detections', type(error).__name__),
                            f'ignoring a detections message ({type(error).__name__}: {error})')
+            return
+        if self._pending is not None and stamp_ns == self._previous_stamp_ns:
+            pending, self._pending = self._pending, None
+            self._process(pending)
 
-    def _boxes_for(self, stamp_ns):
-        """Boxes of the detections nearest to the older image's stamp, if recent enough."""
+    def _boxes_for(self, stamp_ns, exact=False):
+        """Boxes of the detections of the image at `stamp_ns` (else the nearest recent)."""
         if stamp_ns is None or not self._detections:
             return None
         stamp, boxes = min(self._detections, key=lambda item: abs(item[0] - stamp_ns))
-        if abs(stamp - stamp_ns) * 1e-9 > self.settings.detections_max_age_s:
+        if stamp == stamp_ns:
+            return boxes
+        if exact or abs(stamp - stamp_ns) * 1e-9 > self.settings.detections_max_age_s:
             return None
         return boxes
 
@@ -135,12 +144,27 @@ class EgoMotionNode(Node):
             self._log_once('no camera', 'no valid camera/camera_info yet: not publishing '
                            'egomotion until one arrives')
             return
+        if self._pending is not None:
+            # The older image's detections did not come before the next image (the
+            # detector dropped it): go on with the nearest ones.
+            pending, self._pending = self._pending, None
+            self._process(pending)
+        if self.settings.use_detections and self._previous_stamp_ns is not None \
+                and self._boxes_for(self._previous_stamp_ns, exact=True) is None:
+            # Wait for the older image's own detections: boxes of another frame miss
+            # the moving road users they are meant to mask.
+            self._pending = msg
+            return
+        self._process(msg)
+
+    def _process(self, msg):
         stamp_ns = stamp_to_ns(msg.header.stamp)
         try:
             pixels = image_to_array(msg)
             if msg.encoding == 'bgr8':
                 pixels = pixels[..., ::-1]
-            boxes = self._boxes_for(self._previous_stamp_ns)
+            boxes = self._boxes_for(self._previous_stamp_ns) \
+                if self.settings.use_detections else None
             estimate = self.estimator.update(pixels, stamp_ns * 1e-9, boxes)
         except (ImageFormatError, ValueError) as error:
             self._log_once(('image', str(error)[:40]), f'cannot use an image '
