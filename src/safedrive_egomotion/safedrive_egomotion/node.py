@@ -2,7 +2,8 @@
 
 Thin wrapper around safedrive_egomotion.egomotion: parameters, message conversion,
 logging. With detections on, an image waits (at most until the next image) for the
-detections of the image before it, whose moving road users are masked out of the road. A valid estimate is published on both topics; an invalid one only on egomotion
+detections of the image before it, whose moving road users are masked out of the road.
+A valid estimate is published on both topics; an invalid one only on egomotion
 (valid=false, the reason, speed NaN) and never as a twist: the danger node then knows it
 has no ego speed instead of reading a made-up one.
 """

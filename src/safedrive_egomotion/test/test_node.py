@@ -80,6 +80,7 @@ def test_node_publishes_speed_only_when_valid(ros_node):
         publish_until(image_pub, image(older, 0), process, 'no valid camera/camera_info')
         publish_until(info_pub, camera_info(np.zeros((3, 4))), process, 'rejected camera_info')
         publish_until(info_pub, camera_info(P), process, 'camera_info received')
+
         def publish(frame, pixels, detections_of=None):
             count = len(motions)
             image_pub.publish(image(pixels, frame))
