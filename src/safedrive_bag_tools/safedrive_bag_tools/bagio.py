@@ -4,6 +4,7 @@ A bag is written in a hidden temporary folder beside the target and only renamed
 target name once metadata.yaml and the MCAP summary are complete. A crash or an error
 leaves no folder that looks like a finished bag, and never touches an existing one.
 """
+import copy
 import os
 from pathlib import Path
 import shutil
@@ -40,26 +41,49 @@ def publisher_qos(msgtype, topic=None):
     return qos.IMAGE_PUBLISHER_QOS if msgtype in IMAGE_TYPES else qos.STATE_PUBLISHER_QOS
 
 
+NEVER = QosTime(sec=0x7FFFFFFF, nsec=0xFFFFFFFF)   # rosbag2's "infinite" duration
+_INFINITE_NS = 0x7FFFFFFF * 1_000_000_000          # rmw reports larger as infinite
+
+
+def _bag_time(duration):
+    """rclpy Duration -> rosbags QosTime (0 and infinite: NEVER, as rosbag2 writes)."""
+    ns = int(duration.nanoseconds)
+    if ns <= 0 or ns >= _INFINITE_NS:
+        return NEVER
+    return QosTime(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
+
+
+def _duration(bag_time):
+    """rosbags QosTime -> rclpy Duration, or None for NEVER / zero (the rmw default)."""
+    from rclpy.duration import Duration
+    if bag_time is None or (bag_time.sec, bag_time.nsec) in ((NEVER.sec, NEVER.nsec), (0, 0)):
+        return None
+    return Duration(seconds=int(bag_time.sec), nanoseconds=int(bag_time.nsec))
+
+
 def to_bag_qos(profile):
-    """rclpy QoSProfile -> rosbags Qos, for the offered_qos_profiles of the metadata."""
-    never = QosTime(sec=0x7FFFFFFF, nsec=0xFFFFFFFF)
+    """rclpy QoSProfile -> rosbags Qos, for the offered_qos_profiles of the metadata
+    (deadline, lifespan and liveliness too: a consumer asking for a deadline matches only
+    a publisher offering one)."""
     return Qos(
         history=QosHistory[profile.history.name], depth=int(profile.depth),
         reliability=QosReliability[profile.reliability.name],
-        durability=QosDurability[profile.durability.name], deadline=never, lifespan=never,
+        durability=QosDurability[profile.durability.name],
+        deadline=_bag_time(profile.deadline), lifespan=_bag_time(profile.lifespan),
         liveliness=QosLiveliness[profile.liveliness.name],
-        liveliness_lease_duration=never, avoid_ros_namespace_conventions=False)
+        liveliness_lease_duration=_bag_time(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions))
 
 
 def from_bag_qos(profiles, msgtype, topic):
     """The rclpy QoS to replay a topic with: what its publishers offered when recorded.
 
     rosbag2 stores one profile per publisher; like `ros2 bag play`, the topic is reliable
-    only if all were, transient local only if all were. History and depth come from the
-    first profile (publisher_qos() when the bag has no usable profile).
+    only if all were, transient local only if all were. History, depth, deadline, lifespan
+    and liveliness come from the first profile (publisher_qos() when the bag has none).
     """
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
-    profile = publisher_qos(msgtype, topic)
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, ReliabilityPolicy
+    profile = copy.copy(publisher_qos(msgtype, topic))   # never change the shared constants
     profiles = list(profiles or ())
     if not profiles:
         return profile
@@ -72,6 +96,12 @@ def from_bag_qos(profiles, msgtype, topic):
         profile.durability = DurabilityPolicy.TRANSIENT_LOCAL \
             if durabilities == {'TRANSIENT_LOCAL'} else DurabilityPolicy.VOLATILE
     first = profiles[0]
+    for name in ('deadline', 'lifespan', 'liveliness_lease_duration'):
+        duration = _duration(getattr(first, name, None))
+        if duration is not None:
+            setattr(profile, name, duration)
+    if first.liveliness.name in ('AUTOMATIC', 'MANUAL_BY_TOPIC'):
+        profile.liveliness = LivelinessPolicy[first.liveliness.name]
     if first.history.name == 'KEEP_ALL':
         profile.history = HistoryPolicy.KEEP_ALL
     elif first.history.name == 'KEEP_LAST' and first.depth > 0:

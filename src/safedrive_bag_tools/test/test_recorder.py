@@ -4,6 +4,7 @@ import time
 
 import pytest
 import rclpy
+from rclpy.duration import Duration
 from rosbags.rosbag2 import Reader
 from safedrive_bag_tools.player import BagPlayer, PlayOptions
 from safedrive_common.testing import ManagedProcess, venv_script
@@ -117,7 +118,8 @@ def test_offered_qos_is_the_publishers_even_when_it_came_after_the_subscription(
     with record(out, '/late', '--discovery-period', '0.2') as recorder:
         recorder.wait_for_line('subscribed /late')
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             deadline=Duration(seconds=0.5))
         publisher = player_node.create_publisher(String, '/late', latched)
         deadline = time.monotonic() + 20
         while publisher.get_subscription_count() < 2 and time.monotonic() < deadline:
@@ -132,6 +134,26 @@ def test_offered_qos_is_the_publishers_even_when_it_came_after_the_subscription(
     [offered] = connection.ext.offered_qos_profiles
     assert (offered.reliability.name, offered.durability.name) == (
         'RELIABLE', 'TRANSIENT_LOCAL')
+    assert (offered.deadline.sec, offered.deadline.nsec) == (0, 500_000_000)
+
+
+def test_bag_qos_round_trips_what_a_consumer_can_ask_for():
+    from rclpy.qos import (DurabilityPolicy, LivelinessPolicy, QoSProfile,
+                           ReliabilityPolicy)
+    from safedrive_bag_tools.bagio import from_bag_qos, NEVER, to_bag_qos
+
+    offered = QoSProfile(depth=3, reliability=ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                         deadline=Duration(seconds=0.25), lifespan=Duration(seconds=2),
+                         liveliness=LivelinessPolicy.AUTOMATIC,
+                         liveliness_lease_duration=Duration(seconds=1))
+    replayed = from_bag_qos([to_bag_qos(offered)], 'std_msgs/msg/String', '/x')
+    for name in ('depth', 'reliability', 'durability', 'deadline', 'lifespan', 'liveliness',
+                 'liveliness_lease_duration'):
+        assert getattr(replayed, name) == getattr(offered, name), name
+    default = to_bag_qos(QoSProfile(depth=1))
+    assert default.deadline == default.lifespan == NEVER   # as rosbag2 writes "infinite"
+    assert from_bag_qos([default], 'std_msgs/msg/String', '/x').deadline.nanoseconds == 0
 
 
 def test_filtered_copy_leaves_topics_out_and_keeps_the_rest(bag_0002, tmp_path):
