@@ -20,6 +20,8 @@ from safedrive_common.testing import ManagedProcess, venv_script
 from safedrive_haptics.emulator_process import EmulatorProcess
 
 TIMEOUT_S = 15.0        # generous: 2 cores shared by many
+# Our own namespace: other tests on this machine may share the DDS domain by chance.
+NAMESPACE = f'/failsafe_{os.getpid()}'
 SOURCE = textwrap.dedent("""
     import sys
     from rclpy.node import Node
@@ -42,12 +44,14 @@ def write_graph(tmp_path, link, respawn):
     graph.write_text(textwrap.dedent(f"""
         processes:
           - name: source
-            command: {json.dumps([sys.executable, '-c', SOURCE])}
+            command: {json.dumps([sys.executable, '-c', SOURCE, '--ros-args', '-r',
+                                  f'__ns:={NAMESPACE}'])}
             respawn: {'true' if respawn else 'false'}
             respawn_delay: 1.0
           - name: haptics
             node: safedrive-haptics
             parameters: {{port: '{link}', min_on_time_s: [0.0, 0.0, 0.0]}}
+            remappings: {{__ns: '{NAMESPACE}'}}
         """))
     return graph
 
@@ -61,10 +65,14 @@ class Rig:
 
     def __enter__(self):
         self.sim.__enter__()
-        self.launch.__enter__()
-        self.launch.wait_for_line('processes started', timeout=TIMEOUT_S)
-        # Data flows: the device left the start-up fault pattern for "no danger".
-        self.sim.events('level', timeout=30.0, where=lambda f: f['new'] == '0')
+        try:
+            self.launch.__enter__()
+            self.launch.wait_for_line('processes started', timeout=TIMEOUT_S)
+            # Data flows: the device left the start-up fault pattern for "no danger".
+            self.sim.events('level', timeout=30.0, where=lambda f: f['new'] == '0')
+        except BaseException:
+            self.__exit__(None, None, None)     # never leave a graph running behind
+            raise
         return self
 
     def __exit__(self, *exc):

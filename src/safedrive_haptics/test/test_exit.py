@@ -13,6 +13,8 @@ from safedrive_haptics.emulator_process import EmulatorProcess
 from safedrive_msgs.msg import Danger, EbaRequest
 
 TIMEOUT_S = 10.0
+# Our own namespace: other tests on this machine may share the DDS domain by chance.
+NAMESPACE = f'/haptics_exit_{os.getpid()}'
 
 
 @pytest.fixture(scope='module')
@@ -26,10 +28,10 @@ def sim(tmp_path_factory):
 @pytest.fixture(scope='module')
 def peer():
     peer = RosPeer('haptics_exit_test', TIMEOUT_S)
-    peer.danger = peer.node.create_publisher(Danger, 'danger', DANGER_QOS)
+    peer.danger = peer.node.create_publisher(Danger, f'{NAMESPACE}/danger', DANGER_QOS)
     peer.clock = peer.node.create_publisher(Clock, '/clock', 10)
     peer.eba = []
-    peer.node.create_subscription(EbaRequest, 'eba/request', peer.eba.append,
+    peer.node.create_subscription(EbaRequest, f'{NAMESPACE}/eba/request', peer.eba.append,
                                   eba_request_qos())
     yield peer
     peer.close()
@@ -44,10 +46,15 @@ def publish(peer, danger, seconds, rate_hz=20.0):
 
 def start_node(sim, *parameters):
     node = ManagedProcess([venv_script('safedrive-haptics'), '--ros-args',
-                           '-p', f'port:={sim.link}', '-p', 'min_on_time_s:=[0.0, 0.0, 0.0]',
-                           *parameters], name='haptics')
+                           '-r', f'__ns:={NAMESPACE}', '-p', f'port:={sim.link}',
+                           '-p', 'min_on_time_s:=[0.0, 0.0, 0.0]', *parameters],
+                          name='haptics')
     node.__enter__()
-    node.wait_for_line('connected to', timeout=30.0)
+    try:
+        node.wait_for_line('connected to', timeout=30.0)
+    except BaseException:
+        node.stop()
+        raise
     return node
 
 
