@@ -2,10 +2,12 @@
 
 For one detection box: the velodyne points of the same frame that project into the box
 (shrunk by 10 % per side, so background at its edges stays out), above the road
-(0.3-3.5 m in the vehicle frame) and in front of the camera; the nearest cluster of them
-along x (the first 0.25 m slice holding at least 8 points and 5 % of the box's points,
-and everything up to 1.5 m behind it) is the object; its near face is the cluster's 3rd
-percentile of x, its lateral the median y of the points within 0.4 m of that face.
+(0.3-3.5 m in the vehicle frame) and in front of the camera, split into clusters at gaps
+of 0.7 m along x; the nearest cluster that spans half the box's width and holds 10 % of its
+points (at least 8) is the object (so a nearer occluder covering part of the box is not
+taken for it); its near face is the cluster's 3rd percentile of x, its lateral the median
+y of the points within 0.4 m of that face. A cluster at a depth where the box would be
+less than 0.8 m or more than 5 m high is not the box's object.
 Points move from the velodyne to the vehicle frame as the camera model's reference frame
 (rectified camera 0): P_rect_02 R_rect_00 [R|T]_velo_to_cam, then reference_to_vehicle.
 """
@@ -16,9 +18,11 @@ from safedrive_common.kitti import read_calib_file, read_raw_camera_calibration
 
 MIN_HEIGHT_M, MAX_HEIGHT_M = 0.3, 3.5
 SHRINK = 0.10
-SLICE_M = 0.25
+GAP_M = 0.7          # a gap this long along x separates two objects
 MIN_POINTS = 8
-CLUSTER_DEPTH_M = 1.5
+MIN_SHARE = 0.10     # of the box's points
+MIN_SPAN = 0.5       # of the box's width, in image columns
+MIN_HEIGHT_OBJECT_M = 0.8
 
 
 class RawDrive:
@@ -60,21 +64,42 @@ def box_truth(camera, points_ref, boxes):
         dx, dy = SHRINK * (x2 - x1), SHRINK * (y2 - y1)
         inside = above & (pixels[:, 0] > x1 + dx) & (pixels[:, 0] < x2 - dx) \
             & (pixels[:, 1] > y1 + dy) & (pixels[:, 1] < y2 - dy)
-        xy = vehicle[inside, :2]
-        if len(xy) < MIN_POINTS:
+        # Camera depth -> metric box height: the object must be the size of a road user.
+        height_at = (y2 - y1) / camera.focal_y
+        cluster = _object_cluster(vehicle[inside, :2], pixels[inside, 0], x2 - x1 - 2 * dx,
+                                  height_at, -camera.center_vehicle[0])
+        if cluster is None:
             continue
-        order = np.sort(xy[:, 0])
-        need = max(MIN_POINTS, int(0.05 * len(xy)))
-        # First x whose slice [x, x + SLICE_M) holds `need` points.
-        counts = np.searchsorted(order, order + SLICE_M) - np.arange(len(order))
-        start = np.argmax(counts >= need)
-        if counts[start] < need:
-            continue
-        cluster = xy[(xy[:, 0] >= order[start]) & (xy[:, 0] < order[start] + CLUSTER_DEPTH_M)]
         near_x = np.percentile(cluster[:, 0], 3)
         face = cluster[cluster[:, 0] < near_x + 0.4]
         out[i] = near_x, np.median(face[:, 1])
     return out
+
+
+def _object_cluster(xy, columns, box_width_px, height_per_depth, camera_behind_m):
+    """The box's object among the points in it: clusters split at gaps > GAP_M along x;
+    the nearest one that spans at least half the box's width in the image and holds a
+    fair share of the points (an occluder nearer than the object covers only part of
+    the box: the lead car's roof under the box of a car beyond it), at a depth where the
+    box is 0.8-5 m high (a road user's size)."""
+    if len(xy) < MIN_POINTS:
+        return None
+    order = np.argsort(xy[:, 0])
+    xy, columns = xy[order], columns[order]
+    splits = np.where(np.diff(xy[:, 0]) > GAP_M)[0] + 1
+    need = max(MIN_POINTS, int(MIN_SHARE * len(xy)))
+    candidates = []
+    for part in np.split(np.arange(len(xy)), splits):
+        depth = np.median(xy[part, 0]) + camera_behind_m
+        if len(part) < need or not MIN_HEIGHT_OBJECT_M <= height_per_depth * depth <= 5.0:
+            continue
+        span = np.ptp(columns[part]) / max(box_width_px, 1.0)
+        candidates.append((part, span))
+        if span >= MIN_SPAN:
+            return xy[part]
+    if not candidates:
+        return None
+    return xy[max(candidates, key=lambda c: len(c[0]))[0]]
 
 
 def lead_index(boxes, class_names, principal_x, longitudinal_m):

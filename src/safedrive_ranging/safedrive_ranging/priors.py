@@ -48,7 +48,7 @@ class ClassPrior:
 # long; a person's width 0.45 m at the shoulders plus the stride; a bicycle 1.7 m long, so
 # a cyclist's width swings with its heading; trams as published for KITTI.
 CLASS_PRIORS = {
-    'Car': ClassPrior(1.51, 0.15, 1.68, 0.12, 3.98, 1.47, 3.9),
+    'Car': ClassPrior(1.53, 0.15, 1.68, 0.12, 3.98, 1.47, 3.9),
     'Van': ClassPrior(2.08, 0.27, 1.91, 0.30, 4.90, 1.50, 4.7),
     'Truck': ClassPrior(3.35, 0.33, 2.90, 0.35, 7.00, 3.00, 10.2),
     'Tram': ClassPrior(3.53, 0.34, 2.54, 0.35, 10.0, 5.00, 16.0),

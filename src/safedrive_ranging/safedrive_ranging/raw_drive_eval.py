@@ -54,9 +54,13 @@ def evaluate_drive(drive_dir, mount, config, estimate_pitch=True, correlation_s=
     table = np.array([r[1:] for r in rows], float).reshape(-1, 7)
     lead_rows = table[table[:, 0] == 1]
     error = lead_rows[:, 2] - lead_rows[:, 4]
-    lines.append(f'lead car: {len(lead_rows)} frames, RMSE {np.sqrt(np.mean(error ** 2)):.3f} m, '
-                 f'max |error| {np.abs(error).max():.2f} m, bias {error.mean():+.2f} m, '
-                 f'within 1 sigma {np.mean(np.abs(error) <= lead_rows[:, 3]):.0%}')
+    if len(error):
+        lines.append(f'lead car: {len(lead_rows)} frames, RMSE '
+                     f'{np.sqrt(np.mean(error ** 2)):.3f} m, max |error| '
+                     f'{np.abs(error).max():.2f} m, bias {error.mean():+.2f} m, within 1 sigma '
+                     f'{np.mean(np.abs(error) <= lead_rows[:, 3]):.0%}')
+    else:
+        lines.append('lead car: none in any frame')
     for status in sorted(set(table[:, 1].astype(int))):
         mask = (table[:, 1] == status) & np.isfinite(table[:, 2])
         e = table[mask, 2] - table[mask, 4]

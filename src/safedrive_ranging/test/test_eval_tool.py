@@ -1,4 +1,6 @@
 """safedrive-eval-ranging on the real KITTI object frames and on a bag with ground truth."""
+import csv
+import math
 import re
 import subprocess
 
@@ -130,3 +132,32 @@ def test_bag_with_ground_truth_objects(kitti_dir, tmp_path, compressed):
     n, lon_rmse, lon_bias, lat_rmse, lat_bias = table(text)['all', 'all <50 m']
     assert n == 6, text
     assert lon_rmse < 0.02 and lat_rmse < 0.02, text
+
+
+def test_tracking_labels_at_scale_on_one_held_out_sequence(kitti_dir, tmp_path):
+    # 0003 (odd: not used to fit priors or sigmas), 144 frames of real labels.
+    csv_path = tmp_path / 'rows.csv'
+    text = run_tool('--kitti-tracking', kitti_dir / 'tracking' / 'training',
+                    '--sequences', '0003', '--csv', csv_path)
+    rows = list(csv.DictReader(csv_path.open()))
+    labelled = [line for line in (kitti_dir / 'tracking' / 'training' / 'label_02' /
+                                  '0003.txt').read_text().splitlines()
+                if line.split()[2] != 'DontCare']
+    assert len(rows) == len(labelled)
+    assert {'sequence', 'frame', 'track_id', 'class_name', 'status', 'est_longitudinal_m',
+            'longitudinal_std_m', 'lateral_std_m', 'truth_longitudinal_m'} <= set(rows[0])
+    bands = {}
+    for line in text.splitlines():
+        fields = line.split()
+        if len(fields) > 12 and fields[1] == 'm' and fields[0][0].isdigit():
+            bands[fields[0]] = fields
+    assert set(bands) == {'0-10', '10-20', '20-30', '30-40', '40-50'}, text
+    # Recompute the 10-20 m RMSE from the CSV: the table is what the rows say.
+    errors = [float(r['est_longitudinal_m']) - float(r['truth_longitudinal_m']) for r in rows
+              if 10 <= float(r['truth_longitudinal_m']) < 20]
+    rmse = math.sqrt(sum(e * e for e in errors) / len(errors))
+    assert float(bands['10-20'][4].rstrip('!')) == pytest.approx(rmse, abs=0.01)
+    assert rmse < 2.0, text
+    sigmas = [float(r['longitudinal_std_m']) for r in rows if r['status'] == '0']
+    assert all(s > 0 for s in sigmas)
+    assert 'Per class family' in text and 'cut_off_bottom' in text
