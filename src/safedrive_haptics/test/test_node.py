@@ -14,23 +14,29 @@ from safedrive_haptics.emulator_process import EmulatorProcess
 from safedrive_msgs.msg import Danger, EbaRequest
 
 TIMEOUT_S = 10.0            # generous: 2 cores shared by many
+# Our own namespace: other tests on this machine may share the DDS domain by chance.
+NAMESPACE = f'/haptics_node_{os.getpid()}'
 
 
 class Graph(RosPeer):
     """This test's ROS side: a danger publisher and the node's outputs, spun in a thread."""
 
-    def __init__(self):
+    def __init__(self, port):
         super().__init__('haptics_test', TIMEOUT_S)
-        self.publisher = self.node.create_publisher(Danger, 'danger', DANGER_QOS)
+        self.port = port                # diagnostics of this node's device only
+        self.publisher = self.node.create_publisher(Danger, f'{NAMESPACE}/danger', DANGER_QOS)
         self.eba = []
         self.diagnostics = []
         self.deadlines_missed = []
         self.node.create_subscription(
-            EbaRequest, 'eba/request', self.eba.append, eba_request_qos(),
+            EbaRequest, f'{NAMESPACE}/eba/request', self.eba.append, eba_request_qos(),
             event_callbacks=SubscriptionEventCallbacks(deadline=self.deadlines_missed.append))
-        self.node.create_subscription(DiagnosticArray, '/diagnostics',
-                                      self.diagnostics.append, 10)
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
         self.stamp = 0
+
+    def _on_diagnostics(self, array):
+        if array.status and array.status[0].hardware_id == self.port:   # ours, not another's
+            self.diagnostics.append(array)
 
     def publish(self, danger, seconds, rate_hz=20.0, valid=True, track=5):
         period, end = 1.0 / rate_hz, time.monotonic() + seconds
@@ -54,7 +60,7 @@ class Graph(RosPeer):
 def system(tmp_path_factory):
     link = tmp_path_factory.mktemp('haptics') / 'haptics.pty'
     node = ManagedProcess([venv_script('safedrive-haptics'), '--ros-args',
-                           '-p', f'port:={link}', '-p', 'min_on_time_s:=[0.2, 0.2, 0.2]',
+                           '-r', f'__ns:={NAMESPACE}', '-p', f'port:={link}', '-p', 'min_on_time_s:=[0.2, 0.2, 0.2]',
                            '-p', 'diagnostics_period_s:=0.5', '-p', 'reconnect_max_s:=0.5'],
                           name='haptics')
     with node:
@@ -62,7 +68,7 @@ def system(tmp_path_factory):
         node.wait_for_line('cannot open', timeout=30.0)
         with EmulatorProcess(link, '--log-frames') as sim:
             node.wait_for_line('connected to', timeout=TIMEOUT_S)
-            graph = Graph()
+            graph = Graph(str(link))
             try:
                 # Until the first danger frame arrives the node sends the fault pattern.
                 deadline = time.monotonic() + 30.0
@@ -126,7 +132,7 @@ def test_brake_request_only_at_ten_and_republished_as_a_state(system):
 def test_eba_request_is_latched_and_offers_a_deadline(system):
     """A late subscriber learns an active request at once; the QoS is a state's QoS."""
     _, _, graph = system
-    publishers = graph.node.get_publishers_info_by_topic('/eba/request')
+    publishers = graph.node.get_publishers_info_by_topic(f'{NAMESPACE}/eba/request')
     assert len(publishers) == 1
     qos = publishers[0].qos_profile
     assert qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
@@ -137,7 +143,7 @@ def test_eba_request_is_latched_and_offers_a_deadline(system):
     try:
         time.sleep(0.8)
         late = []
-        graph.node.create_subscription(EbaRequest, 'eba/request', late.append,
+        graph.node.create_subscription(EbaRequest, f'{NAMESPACE}/eba/request', late.append,
                                        eba_request_qos())
         graph.wait_until(lambda: late, 'the late subscriber to get the state')
         assert late[0].active and late[0].track_id == 9
