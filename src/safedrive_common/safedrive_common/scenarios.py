@@ -227,6 +227,9 @@ class BandErrors:
     share_over_threshold: tuple    # share of objects more than threshold_m off, per band
     lateral_rmse_m: tuple          # one per band
     threshold_m: float = 2.0
+    # Lateral RMSE of the objects within 5 m of the path centre (abs(y) < 5 m), where
+    # danger is decided; nan: not measured (lateral_rmse_m applies everywhere).
+    lateral_near_path_rmse_m: float = math.nan
     # RMSE of the first band's whole objects (neither cut off by the image bottom nor
     # truncated at its sides); nan: not measured (the band's RMSE applies to all).
     whole_near_rmse_m: float = math.nan
@@ -238,7 +241,7 @@ class BandErrors:
 # core before issue 12's fixes: `safedrive-eval-ranging --boxes labels` as quoted in issue
 # 12 ("Today, on those sequences"). Lateral: the all-object RMSE (0.70 m) in every band.
 # Issue 12 also gives the 0-10 m band's whole objects: 0.5 m RMSE (cut-off and truncated
-# ones carry most of that band's error).
+# ones carry most of that band's error), and the lateral RMSE within abs(y) < 5 m: 0.43 m.
 # H1 (issue 12) reports the figures of the improved ranging: drop them in here.
 MEASURED_LABEL_BOX_ERRORS = BandErrors(
     edges_m=(0.0, 10.0, 20.0, 30.0, 40.0, 50.0),
@@ -246,6 +249,7 @@ MEASURED_LABEL_BOX_ERRORS = BandErrors(
     share_over_threshold=(0.19, 0.09, 0.32, 0.53, 0.68),
     lateral_rmse_m=(0.70, 0.70, 0.70, 0.70, 0.70),
     whole_near_rmse_m=0.5,
+    lateral_near_path_rmse_m=0.43,
     source='safedrive-eval-ranging --boxes labels, KITTI tracking 0000-0010 (issue 12)')
 
 # KITTI camera: no road is visible nearer than about 4.3 m ahead of the bumper (the image's
@@ -315,6 +319,9 @@ class NoiseModel:
     tail_scale: float = 3.0
     # First band, objects beyond cut_off_m (whole): this Gaussian sigma instead; nan: none.
     whole_near_sigma_m: float = math.nan
+    # Lateral sigma of objects within near_path_m of the path centre; nan: the band's.
+    lateral_near_path_sigma_m: float = math.nan
+    near_path_m: float = 5.0
     source: str = ''                    # where the table comes from
     # Measurements carry the model's sigma (longitudinal_std_m, lateral_std_m), as a
     # ranging node with honest uncertainty reports it (measured(): on; default off: NaN).
@@ -328,8 +335,9 @@ class NoiseModel:
                    band_sigma_m=tuple(s for s, _ in fits),
                    band_tail_share=tuple(p for _, p in fits),
                    band_lateral_sigma_m=tuple(errors.lateral_rmse_m), tail_scale=tail_scale,
-                   whole_near_sigma_m=errors.whole_near_rmse_m, source=errors.source,
-                   **kwargs)
+                   whole_near_sigma_m=errors.whole_near_rmse_m,
+                   lateral_near_path_sigma_m=errors.lateral_near_path_rmse_m,
+                   source=errors.source, **kwargs)
 
     @classmethod
     def measured(cls, **kwargs):
@@ -375,6 +383,13 @@ class NoiseModel:
         return np.interp(distance_m, [self.near_m, self.far_m],
                          [self.lateral_std_near_m, self.lateral_std_far_m])
 
+    def object_lateral_std_m(self, distance_m, lateral_m):
+        """Lateral sigma of one object (near-path objects apart) [m]."""
+        if self.banded and math.isfinite(self.lateral_near_path_sigma_m) \
+                and abs(lateral_m) < self.near_path_m:
+            return self.lateral_near_path_sigma_m
+        return float(self.lateral_std_m(distance_m))
+
     def band_figures(self, distance_m, threshold_m=2.0):
         """(RMSE, share beyond threshold_m) the model gives at this distance."""
         core, p = float(self.longitudinal_core_std_m(distance_m)), self.tail_share(distance_m)
@@ -418,13 +433,14 @@ def measure_frame(frame, noise, rng):
             continue
         distance = math.hypot(truth.longitudinal_m, truth.lateral_m)
         longitudinal = truth.longitudinal_m + noise.draw_longitudinal_error_m(distance, rng)
-        lateral = truth.lateral_m + rng.normal(0.0, noise.lateral_std_m(distance))
+        lateral_std = noise.object_lateral_std_m(distance, truth.lateral_m)
+        lateral = truth.lateral_m + rng.normal(0.0, lateral_std)
         status = STATUS_OK
         if truth.longitudinal_m < noise.cut_off_m:
             status = STATUS_CUT_OFF_BOTTOM      # size cues; the contact row is not seen
             if not noise.banded:                # the k * d^2 law: its old upper bound
                 longitudinal = noise.cut_off_m
-        std = (noise.object_std_m(distance), float(noise.lateral_std_m(distance))) \
+        std = (noise.object_std_m(distance), lateral_std) \
             if noise.report_std else (math.nan, math.nan)
         measurements.append(Measurement(
             class_name=truth.class_name, longitudinal_m=float(max(longitudinal, 0.0)),

@@ -177,7 +177,8 @@ def test_measured_draws_match_the_table():
     assert np.sqrt(np.mean(errors ** 2)) == pytest.approx(2.26, rel=0.04)
     assert np.mean(np.abs(errors) > 2.0) == pytest.approx(0.32, abs=0.015)
     assert measured[0].longitudinal_std_m == pytest.approx(2.26)     # honest sigma
-    assert measured[0].lateral_std_m == pytest.approx(0.70)
+    assert measured[0].lateral_std_m == pytest.approx(0.43)     # within 5 m of the path
+    assert noise.object_lateral_std_m(25.0, 6.0) == pytest.approx(0.70)
     assert measured[0].width_m == pytest.approx(1.8)
 
 

@@ -32,13 +32,14 @@ danger:
     significance_sigma: 1.0
     level_confidence_sigma: [0.0, 1.5, 1.75, 2.0]
     acceleration_window_s: 1.0
+    range_fit_window_s: 1.5
     acceleration_noise_floor_mps2: 0.2
     acceleration_limit_mps2: 10.0
     ego_width_m: 1.82
     unknown_class_width_m: 1.8
     standstill_speed_mps: 0.5
     close_pass_clearance_m: 1.5
-    max_velocity_std_mps: 3.0
+    max_velocity_std_mps: 5.0
     headway_warning_s: 1.0
     headway_min_speed_mps: 8.33
     crossing_min_lateral_speed_mps: 0.5

@@ -30,6 +30,9 @@ class TrackedObject:
     lateral_std_m: float = 0.0
     lateral_velocity_covariance: float = 0.0  # cov(lateral, lateral velocity) [m^2/s]
     width_m: float = math.nan                # object width; nan: the class prior
+    measured_longitudinal_m: float = math.nan   # range of the last measurement
+    measured_longitudinal_std_m: float = math.nan   # its sigma as ranging reports it
+    measured_lateral_std_m: float = math.nan
 
 
 def _covariance(track):
@@ -79,6 +82,10 @@ def from_track(track):
                         max(velocity_std[1], float(std[3])))
         lateral_cross = float(covariance[1, 3])
     width = float(getattr(track, 'width_m', math.nan) or math.nan)
+    measured_std = float(getattr(last, 'longitudinal_std_m', math.nan) or math.nan)
+    if not (math.isfinite(measured_std) and measured_std > 0.0) \
+            or int(status) in UNTRUSTED_STATUSES:
+        measured_std = math.nan        # no sigma given, or a range not to be used
     return TrackedObject(
         track_id=int(track.id), class_name=str(track.class_name),
         longitudinal_m=float(track.longitudinal_m), lateral_m=float(track.lateral_m),
@@ -93,7 +100,10 @@ def from_track(track):
         range_trusted=int(status) not in UNTRUSTED_STATUSES,
         longitudinal_std_m=longitudinal_std, lateral_std_m=lateral_std,
         lateral_velocity_covariance=lateral_cross,
-        width_m=width if math.isfinite(width) and width > 0.0 else math.nan)
+        width_m=width if math.isfinite(width) and width > 0.0 else math.nan,
+        measured_longitudinal_m=float(getattr(last, 'longitudinal_m', math.nan)),
+        measured_longitudinal_std_m=measured_std,
+        measured_lateral_std_m=_positive(getattr(last, 'lateral_std_m', 0.0)) or math.nan)
 
 
 @dataclass

@@ -112,6 +112,10 @@ class DangerConfig:
         1.0, 'default: closing acceleration = change of the tracked closing speed over this '
         'window [s], its sigma from the velocity sigma of the track at both ends',
         'this project')
+    range_fit_window_s: float = _param(
+        1.5, 'default: closing speed and acceleration are also fitted to the ranges measured '
+        'over this window [s] (each with its reported sigma); the estimate with the smaller '
+        'sigma is used', 'this project')
     acceleration_noise_floor_mps2: float = _param(
         0.2, 'default: lowest sigma assumed for the closing acceleration [m/s^2]',
         'this project')
@@ -137,7 +141,7 @@ class DangerConfig:
         'level-1 warning (never more)', 'StVO 5(4) (Germany): 1.5 m when passing cyclists '
         'and pedestrians in town')
     max_velocity_std_mps: float = _param(
-        3.0, 'default: a track whose longitudinal velocity is less certain than this '
+        5.0, 'default: a track whose longitudinal velocity is less certain than this '
         '(1-sigma) [m/s] gets no time or deceleration criterion yet (a new track)',
         'this project')
     headway_warning_s: float = _param(
@@ -217,6 +221,7 @@ class DangerConfig:
                 'deceleration_no_danger_mps2', 'between 0 and the level-1 deceleration')
         require(self.eba_deceleration_mps2 > 0.0, 'eba_deceleration_mps2', '> 0')
         require(self.acceleration_window_s > 0.0, 'acceleration_window_s', '> 0')
+        require(self.range_fit_window_s > 0.0, 'range_fit_window_s', '> 0')
         sigma = self.level_confidence_sigma
         require(len(sigma) == 4 and all(0.0 <= a <= b for a, b in zip(sigma, sigma[1:])),
                 'level_confidence_sigma', '4 non-decreasing values >= 0 (levels 1-3, EBA)')

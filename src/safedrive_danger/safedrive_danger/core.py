@@ -14,7 +14,7 @@ import math
 
 from safedrive_danger import fcw, paper
 from safedrive_danger.common import TrackedObject  # noqa: F401  (part of the API)
-from safedrive_danger.history import ClosingAcceleration
+from safedrive_danger.history import ClosingAcceleration, RangeFit
 from safedrive_danger.hysteresis import LevelHysteresis
 from safedrive_danger.levels import haptic_level
 
@@ -36,11 +36,13 @@ class DangerEvaluator:
         self._acceleration = ClosingAcceleration(
             config.acceleration_window_s, config.acceleration_noise_floor_mps2,
             config.acceleration_limit_mps2)
+        self._range_fit = RangeFit(config.range_fit_window_s)
         self._hysteresis = LevelHysteresis(config.min_on_time_s, config.hysteresis_danger)
         self._last_stamp_s = None
 
     def reset(self):
         self._acceleration.reset()
+        self._range_fit.reset()
         self._hysteresis.reset()
         self._last_stamp_s = None
 
@@ -58,8 +60,11 @@ class DangerEvaluator:
             accelerations = self._acceleration.update(
                 stamp_s, {obj.track_id: fcw.closing_sample(obj, self.config)
                           for obj in objects})
+            fits = self._range_fit.update(
+                stamp_s, {obj.track_id: fcw.range_sample(obj) for obj in objects})
             results = [fcw.evaluate_object(obj, ego_speed, accelerations[obj.track_id],
-                                           self.config) for obj in objects]
+                                           self.config, fits[obj.track_id])
+                       for obj in objects]
             skipped = [] if ego_valid else list(fcw.SKIPPED_WITHOUT_EGO_SPEED)
         frame = FrameDanger(objects=results, ego_speed_valid=ego_valid,
                             skipped_criteria=skipped)

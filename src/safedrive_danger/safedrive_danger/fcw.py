@@ -11,7 +11,10 @@ sigma (one-sided, `significance_sigma`); a lateral velocity only beyond
 k sigma, i.e. with the conservative values x + k sigma_x, c - k sigma_c and
 max(a - k sigma_a, 0) (a one-sided test of each), and with the object in the ego's path
 at the predicted arrival: |y(t)| + k sigma_y(t) below the half widths of ego and object
-together (`ego_width_m`, the track's width or the class prior). The score at a level is the highest of
+together (`ego_width_m`, the track's width or the class prior). Closing speed, closing
+acceleration and lateral velocity come from the tracker or, when its sigma is smaller, from
+a fit to the track's own range measurements (history.RangeFit). The score at a level is the
+highest of
 - a time score: time to impact (with the lead's deceleration, and the lead stopping when
   the ego speed is known) divided by the class vulnerability, through `ttc_levels_s`
   onto D = 7, 8, 9, 10;
@@ -176,7 +179,16 @@ def closing_sample(obj, config):
     return -obj.velocity_longitudinal_mps, obj.velocity_longitudinal_std_mps
 
 
-def lateral_speed_used(obj, config):
+def range_sample(obj):
+    """(range, sigma) of the measurement that updated the track this frame, or None."""
+    if not obj.measured or not obj.confirmed \
+            or not math.isfinite(obj.measured_longitudinal_std_m):
+        return None
+    return (obj.measured_longitudinal_m, obj.measured_longitudinal_std_m, obj.measured_lateral_m,
+            obj.measured_lateral_std_m)
+
+
+def lateral_speed_used(obj, config, speed, std):
     """Lateral velocity for the prediction: 0 unless significant and trustworthy.
 
     Significant: beyond crossing_significance_sigma of the tracker's estimate and
@@ -186,28 +198,45 @@ def lateral_speed_used(obj, config):
     and at least crossing_min_track_age_frames old (its velocity rests on more than a few
     jittery detections; on 0052 a split truck track read 4 frames as 2 m/s).
     """
-    speed = obj.velocity_lateral_mps
     if not obj.measured or obj.age_frames < config.crossing_min_track_age_frames:
         return 0.0
     if abs(speed) < max(config.crossing_min_lateral_speed_mps,
-                        config.crossing_significance_sigma * obj.velocity_lateral_std_mps):
+                        config.crossing_significance_sigma * std):
         return 0.0
     return speed
 
 
-def kinematics(obj, accel, config):
-    """Kinematics of one object; `accel` = (closing acceleration, its std)."""
+def kinematics(obj, accel, config, fit=None):
+    """Kinematics of one object.
+
+    `accel`: (closing acceleration, std) from the tracked velocity; `fit`: (closing, std,
+    acceleration, std) from the track's own range measurements (history.RangeFit) or
+    None. Of each pair of estimates the one with the smaller sigma is used.
+    """
+    closing = (-obj.velocity_longitudinal_mps, obj.velocity_longitudinal_std_mps)
+    lateral_speed = (obj.velocity_lateral_mps, obj.velocity_lateral_std_mps)
+    if fit is not None:
+        if fit.closing_std_mps < closing[1]:
+            closing = fit.closing_mps, fit.closing_std_mps
+        if fit.accel_std_mps2 < accel[1]:
+            accel = fit.accel_mps2, fit.accel_std_mps2
+        if fit.lateral_speed_std_mps < lateral_speed[1]:
+            lateral_speed = fit.lateral_speed_mps, fit.lateral_speed_std_mps
     lateral = obj.lateral_m
-    if not obj.measured and math.isfinite(obj.measured_lateral_m):
-        lateral = obj.measured_lateral_m      # a coasting track: its last measured place
+    if not obj.measured and math.isfinite(obj.measured_lateral_m) \
+            and abs(obj.measured_lateral_m) > abs(lateral):
+        # A coasting track is in the path only if both its extrapolation and its last
+        # measurement put it there (on KITTI 0052 a truck beside the path coasted 7 frames
+        # into it; in the suite a single 3-sigma lateral outlier did the opposite).
+        lateral = obj.measured_lateral_m
     width = obj.width_m if math.isfinite(obj.width_m) else config.class_width_of(obj.class_name)
     return Kinematics(
         gap_m=obj.longitudinal_m, gap_std_m=obj.longitudinal_std_m,
-        closing_mps=-obj.velocity_longitudinal_mps,
-        closing_std_mps=obj.velocity_longitudinal_std_mps,
+        closing_mps=closing[0], closing_std_mps=closing[1],
         accel_mps2=accel[0], accel_std_mps2=accel[1], lateral_m=lateral,
-        lateral_std_m=obj.lateral_std_m, lateral_speed_mps=lateral_speed_used(obj, config),
-        lateral_speed_std_mps=obj.velocity_lateral_std_mps,
+        lateral_std_m=obj.lateral_std_m,
+        lateral_speed_mps=lateral_speed_used(obj, config, *lateral_speed),
+        lateral_speed_std_mps=lateral_speed[1],
         lateral_covariance=obj.lateral_velocity_covariance,
         corridor_half_width_m=0.5 * (config.ego_width_m + width))
 
@@ -227,6 +256,21 @@ def significant_closing(kin, k, config):
     return kin.closing_mps - k * kin.closing_std_mps
 
 
+def in_path_at_arrival(kin, tti_s, level, k, config):
+    """In the path at the arrival, with k-sigma confidence.
+
+    Level 1 of an object crossing (significant lateral velocity) also counts the arrival
+    within crossing_tolerance_s (the paper's intersection tolerance): the arrival time of a
+    young track rests on a closing speed still settling.
+    """
+    t = min(tti_s, config.ttc_no_danger_s)
+    if level > 0 or kin.lateral_speed_mps == 0.0:
+        return kin.in_path(t, k)
+    tolerance = config.crossing_tolerance_s
+    return any(kin.in_path(max(t + dt, 0.0), k)
+               for dt in np.linspace(-tolerance, tolerance, 9))
+
+
 def level_score(kin, level, ego_speed_mps, vulnerability, config):
     """Score at one level (0-based), with that level's confidence; 0 when not met."""
     k = config.level_confidence_sigma[level]
@@ -234,7 +278,7 @@ def level_score(kin, level, ego_speed_mps, vulnerability, config):
     closing = significant_closing(kin, k, config)
     accel = significant_accel(kin, k, config)
     tti = time_to_impact_s(gap, closing, accel, ego_speed_mps)
-    if not math.isfinite(tti) or not kin.in_path(min(tti, config.ttc_no_danger_s), k):
+    if not math.isfinite(tti) or not in_path_at_arrival(kin, tti, level, k, config):
         return 0.0
     score = max(time_score(tti / vulnerability, config),
                 deceleration_score(gap, closing, accel, ego_speed_mps, config))
@@ -263,18 +307,18 @@ def close_pass_score(obj, kin, tti_s, config):
     return LEVEL_1_DANGER if clearance < config.close_pass_clearance_m else 0.0
 
 
-def evaluate_object(obj, ego_speed_mps, accel, config):
+def evaluate_object(obj, ego_speed_mps, accel, config, fit=None):
     """ObjectDanger of one object under the default profile.
 
     `ego_speed_mps`: the ego speed (>= 0), or None when not known. `accel`: (closing
-    acceleration, its std) from safedrive_danger.history.
+    acceleration, its std) and `fit` (see kinematics) from safedrive_danger.history.
     """
     zone = zone_of(obj, config)
     if zone != ZONE_IGNORED and obj.longitudinal_m <= 0.0:
         zone = ZONE_IGNORED      # alongside or behind the bumper: no forward collision
     if zone == ZONE_IGNORED or (not obj.confirmed and not config.use_tentative_tracks):
         return _result(obj, zone, CRITERION_NONE, 0.0, None, math.inf)
-    kin = kinematics(obj, accel, config)
+    kin = kinematics(obj, accel, config, fit)
     k1 = config.level_confidence_sigma[0]
     tti = time_to_impact_s(kin.gap_m, significant_closing(kin, k1, config),
                            significant_accel(kin, k1, config), ego_speed_mps)

@@ -11,7 +11,10 @@ large and so is sigma_a; the decision of when a is significant is left to the ca
 (fcw.py, one confidence per level).
 """
 from collections import deque
+from dataclasses import dataclass
 import math
+
+import numpy as np
 
 
 class ClosingAcceleration:
@@ -56,3 +59,104 @@ class ClosingAcceleration:
         accel = (closing - then_closing) / span
         sigma = max(math.hypot(std, then_std) / span, self.noise_floor_mps2)
         return float(max(min(accel, self.limit_mps2), -self.limit_mps2)), float(sigma)
+
+
+class RangeFit:
+    """Closing speed and acceleration per track from its own range measurements.
+
+    The tracker's velocity rests on a constant-velocity filter tuned for hard braking
+    (large process noise), so its closing-speed sigma stays near 1 m/s even for a steady
+    approach. The measurements of the last `window_s` (each with the sigma ranging
+    reports) fitted by weighted least squares give a second, honest estimate:
+    x(t) = x0 - c t - a t^2 / 2 (c closing speed now, a closing acceleration). The
+    quadratic term is kept only when it is significant (beyond `model_sigma` of its own
+    sigma); otherwise the straight line's c and sigma_c are used (a steady approach: far
+    smaller sigma), and the quadratic's a and sigma_a still go to the caller for its own
+    test. Points off the first fit by more than `outlier_sigma` are dropped once (heavy-
+    tailed ranging errors). The lateral positions (with their sigma) get a straight line:
+    the lateral velocity and its sigma. Measurements without a sigma are not used.
+    """
+
+    def __init__(self, window_s, min_points=6, min_span_s=0.6, model_sigma=2.0,
+                 outlier_sigma=3.0):
+        self.window_s = window_s
+        self.min_points = min_points
+        self.min_span_s = min_span_s
+        self.model_sigma = model_sigma
+        self.outlier_sigma = outlier_sigma
+        self._tracks = {}
+
+    def reset(self):
+        self._tracks.clear()
+
+    def update(self, stamp_s, samples):
+        """{track_id: (range, sigma, lateral, sigma) measured this frame [m], or None};
+        return {track_id: RangeFitResult or None}."""
+        for track_id in list(self._tracks):
+            if track_id not in samples:
+                del self._tracks[track_id]
+        result = {}
+        for track_id, sample in samples.items():
+            history = self._tracks.setdefault(track_id, deque())
+            if sample is not None:
+                history.append((stamp_s,) + tuple(sample))
+            while history and history[0][0] < stamp_s - self.window_s - 1e-6:
+                history.popleft()
+            result[track_id] = self._fit(history, stamp_s)
+        return result
+
+    def _fit(self, history, stamp_s):
+        if len(history) < self.min_points or history[-1][0] - history[0][0] < self.min_span_s:
+            return None
+        t, x, sigma, y, y_sigma = (np.array(v, float) for v in zip(*history))
+        t = t - stamp_s
+        lateral = None
+        if np.all(np.isfinite(y_sigma)) and np.all(y_sigma > 0.0):
+            lateral = _weighted_fit(t, y, y_sigma, 2)
+        keep = np.ones(len(t), bool)
+        for _ in range(2):
+            fit = _weighted_fit(t[keep], x[keep], sigma[keep], 3)
+            if fit is None:
+                return None
+            residual = x - np.polyval(fit[0][::-1], t)
+            new_keep = np.abs(residual) <= self.outlier_sigma * sigma
+            if new_keep.sum() < self.min_points or (new_keep == keep).all():
+                break
+            keep = new_keep
+        quad = _weighted_fit(t[keep], x[keep], sigma[keep], 3)
+        line = _weighted_fit(t[keep], x[keep], sigma[keep], 2)
+        if quad is None or line is None:
+            return None
+        (q, q_cov), (p, p_cov) = quad, line
+        accel, accel_std = -2.0 * q[2], 2.0 * math.sqrt(q_cov[2, 2])
+        if abs(accel) > self.model_sigma * accel_std:
+            closing, closing_std = -q[1], math.sqrt(q_cov[1, 1])
+        else:
+            closing, closing_std = -p[1], math.sqrt(p_cov[1, 1])
+        lateral_speed, lateral_speed_std = math.nan, math.inf
+        if lateral is not None:
+            lateral_speed, lateral_speed_std = lateral[0][1], math.sqrt(lateral[1][1, 1])
+        return RangeFitResult(float(closing), float(closing_std), float(accel),
+                              float(accel_std), float(lateral_speed), float(lateral_speed_std))
+
+
+@dataclass
+class RangeFitResult:
+    closing_mps: float
+    closing_std_mps: float
+    accel_mps2: float             # closing acceleration (positive: closing faster)
+    accel_std_mps2: float
+    lateral_speed_mps: float      # nan when the lateral positions had no sigma
+    lateral_speed_std_mps: float
+
+
+def _weighted_fit(t, x, sigma, terms):
+    """Coefficients (c0, c1, c2...) of x = c0 + c1 t + c2 t^2 and their covariance."""
+    if len(t) < terms + 2:
+        return None
+    design = np.vander(t, terms, increasing=True) / sigma[:, None]
+    normal = design.T @ design
+    if np.linalg.cond(normal) > 1e12:
+        return None
+    covariance = np.linalg.inv(normal)
+    return covariance @ design.T @ (x / sigma), covariance

@@ -18,7 +18,7 @@ import time
 from safedrive_common.scenarios import NoiseModel
 from safedrive_danger.ncap import all_scenarios
 from safedrive_danger.suite import default_noise, run_suite
-from safedrive_danger.targets import braking_snr, targets
+from safedrive_danger.targets import braking_snr, latest_warning_after_onset_s, targets
 
 COLUMNS = ('scenario', 'TTC@L1 s min (med)', 'L1 before impact s', 'TTC@L3 s', 'TTC@EBA s',
            'EBA runs', 'L>=2 runs', 'warnings', 'max lvl', 'timing s',
@@ -51,7 +51,9 @@ def _timing(spec, runs, noise):
     if 'brake_start_s' in spec.events:
         delay = _worst([r.delay_after_brake_s for r in runs], low=False)
         rise = _worst([r.level2_after_brake_s for r in runs], low=False)
-        return f'delay {_fmt(delay)}, L2 +{_fmt(rise)}, SNR {braking_snr(spec, noise):.1f}'
+        window = latest_warning_after_onset_s(spec)
+        return (f'delay {_fmt(delay)}, L2 +{_fmt(rise)}, SNR {braking_snr(spec, noise):.1f} '
+                f'in {window:.2f} s')
     return ''
 
 
@@ -128,7 +130,8 @@ def main(argv=None):
              'impact" = impact time - first warning (truth, every acceleration); worst case '
              'over the seeds. timing: crossings: s from first warning to the crossing point; '
              'braking targets: s from brake onset to the first warning, to the first level '
-             '>= 2, and the braking SNR of ranging within 0.6 s (targets.braking_snr).']
+             '>= 2, and the best-case braking SNR of ranging within the time the target leaves '
+             'after the onset (targets.braking_snr; below 3 the target is out of reach).']
     for profile, table in tables.items():
         lines += ['', f'Profile {profile}:', '', table]
     lines.append('')

@@ -55,24 +55,38 @@ def targets(spec):
     return checks
 
 
-def latest_warning_after_onset_s(spec, lead_s=BRAKING_LEAD_MIN_WARNING_S):
-    """Braking lead: how long after the onset a warning can come and still meet the target.
+def warning_lead_target_s(spec):
+    """Braking targets judged before impact: the lead time [s] the warning must have."""
+    if 'nhtsa_impact_s' in spec.events:
+        return spec.events['nhtsa_impact_s']
+    return BRAKING_LEAD_MIN_WARNING_S if spec.group == 'braking lead' else None
 
-    Impact time (truth, non-reacting ego) minus the target lead minus the onset.
+
+def latest_warning_after_onset_s(spec):
+    """How long after the brake onset a warning can come and still meet its lead target.
+
+    Impact time (truth, non-reacting ego) minus the target lead minus the onset; for CCRb
+    its own 0.6 s.
     """
+    lead_s = warning_lead_target_s(spec)
+    if lead_s is None:
+        return CCRB_MAX_DELAY_S
     impact_s = spec.simulate().events.get('impact_s', math.nan)
     return impact_s - lead_s - spec.events['brake_start_s']
 
 
-def braking_snr(spec, noise, window_s=CCRB_MAX_DELAY_S, rate_hz=10.0):
+def braking_snr(spec, noise, window_s=None, rate_hz=10.0):
     """How well ranging alone can see a braking target within `window_s` of the onset.
 
+    `window_s` None: latest_warning_after_onset_s (the time the target leaves).
     The braking moves the target 0.5 a t^2 away from its constant-speed path; the best
     test (a matched filter that even knows the onset time) over the frames in the window
     has a signal-to-noise ratio of 0.5 a sqrt(sum t_k^4) / sigma(d), with sigma(d) the
     RMS range noise at the headway d. Below about 3 no detector separates braking from
     noise without also firing on a steady lead car.
     """
+    if window_s is None:
+        window_s = latest_warning_after_onset_s(spec)
     target = spec.actors[0]
     deceleration = -min(a for _, a in target.x.accelerations)
     headway = target.x.position_m

@@ -190,7 +190,7 @@ def test_tailgating_is_a_level_1_warning_only():
 
 
 def test_uncertain_velocity_gets_no_time_criterion():
-    unsure = evaluate(obj(20.0, 10.0, closing_std=5.0), 10.0)
+    unsure = evaluate(obj(20.0, 10.0, closing_std=6.0), 10.0)      # a new track
     assert unsure.criterion == CRITERION_DISTANCE and unsure.haptic_level == LEVEL_NONE
 
 
