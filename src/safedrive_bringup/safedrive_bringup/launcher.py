@@ -67,10 +67,15 @@ def describe_exit(returncode):
 
 
 class Launcher:
-    """Supervises a list of ProcessSpecs."""
+    """Supervises a list of ProcessSpecs.
 
-    def __init__(self, specs, env=None, output=None, log_dir=None):
+    respawn=False ignores the specs' respawn: for measurements (demo, benchmark, tests),
+    where a crash must be reported, not repaired behind the numbers' back.
+    """
+
+    def __init__(self, specs, env=None, output=None, log_dir=None, respawn=True):
         self.specs = list(specs)
+        self.respawn = respawn
         self.env = run_environment(env)
         self.output = output or sys.stdout
         self.log_dir = log_dir
@@ -147,16 +152,17 @@ class Launcher:
         Returns True when the exit is final.
         """
         spec = self._specs[name]
-        retries = self.respawns.get(name, 0)
-        if spec.respawn and (spec.respawn_max_retries < 0
-                             or retries < spec.respawn_max_retries):
+        respawn = self.respawn and spec.respawn
+        retries_left = (spec.respawn_max_retries < 0
+                        or self.respawns.get(name, 0) < spec.respawn_max_retries)
+        if respawn and retries_left:
             self._respawn_at[name] = now + spec.respawn_delay_s
             self.say(f'{name} {describe_exit(returncode)}: respawning in '
                      f'{spec.respawn_delay_s:g} s (the haptic device shows the fault '
                      'pattern until the graph is whole again)')
             return False
         self.exit_codes[name] = exit_code(returncode)
-        if spec.respawn:
+        if respawn:
             self.say(f'{name} {describe_exit(returncode)}; no respawn left '
                      f'({spec.respawn_max_retries} used)')
         return True

@@ -129,3 +129,13 @@ def test_first_exit_sees_a_dead_process_even_without_waiting(tmp_path):
     launcher.children['quick'].wait(30)
     assert launcher.first_exit(timeout_s=0.0) == ('quick', 4)
     launcher.stop()
+
+
+def test_a_measuring_launcher_reports_a_crash_instead_of_respawning():
+    spec = ProcessSpec('quick', [sys.executable, '-c', 'raise SystemExit(6)'], respawn=True)
+    launcher = Launcher([spec], output=open(os.devnull, 'w'), respawn=False)
+    launcher.start()
+    launcher.children['quick'].wait(30)
+    assert launcher.first_exit(timeout_s=1.0) == ('quick', 6)
+    assert launcher.respawns == {}
+    launcher.stop()
