@@ -23,7 +23,7 @@ tracker:
     acceleration_std_longitudinal_mps2: 5.0
     acceleration_std_lateral_mps2: 2.0
     yaw_acceleration_std_radps2: 0.3
-    initial_velocity_std_longitudinal_mps: 10.0
+    initial_velocity_std_longitudinal_mps: 20.0
     initial_velocity_std_lateral_mps: 7.5
     consistency_window_updates: 5
     max_ego_speed_mps: 70.0

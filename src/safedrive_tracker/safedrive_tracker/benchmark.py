@@ -1,6 +1,6 @@
 """safedrive-bench-tracker: per-frame cost of the tracker core with many objects.
 
-30 cars (default) spread over three lanes, each moving at its own relative velocity,
+50 cars (default) spread over three lanes, each moving at its own relative velocity,
 measured with the scenario noise model every frame at 10 Hz; the time of each
 tracker.update call is measured after a warm-up. A printout, not a test.
 """
@@ -46,7 +46,7 @@ def time_method(method, frames, noise, seed):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--objects', type=int, default=30)
+    parser.add_argument('--objects', type=int, default=50)
     parser.add_argument('--frames', type=int, default=200)
     parser.add_argument('--out', type=Path, default=None, help='also write the table here')
     args = parser.parse_args(argv)

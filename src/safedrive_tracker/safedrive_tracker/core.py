@@ -84,9 +84,11 @@ class TrackerConfig:
     # range r across the line of sight at r * alpha. Entering or leaving a turn changes
     # the yaw rate by ~0.3 rad/s within 1 s.
     yaw_acceleration_std_radps2: float = 0.3
-    # A new track's velocity is unknown: +-20 m/s closing and +-15 m/s crossing (traffic
-    # crossing an intersection at 54 km/h) at 2 sigma.
-    initial_velocity_std_longitudinal_mps: float = 10.0
+    # A new track's velocity is unknown: +-40 m/s along (oncoming traffic, both cars at
+    # 72 km/h) and +-15 m/s across (crossing an intersection at 54 km/h) at 2 sigma. The
+    # longitudinal value was chosen from 10 / 15 / 20 on the even KITTI tracking sequences
+    # (0000-0010), README.
+    initial_velocity_std_longitudinal_mps: float = 20.0
     initial_velocity_std_lateral_mps: float = 7.5
     # kalman: the reported velocity std is scaled by sqrt(mean NIS / dof) over this many
     # latest updates of the track, when that is above 1 (innovations larger than the
@@ -186,6 +188,10 @@ def measurement_std(config, longitudinal_m, lateral_m):
     return sigma_long, sigma_lat
 
 
+# Lateral noise left beside a depth error along the line of sight (box edges) [m].
+LATERAL_RESIDUAL_STD_M = 0.05
+
+
 def measurement_noise(config, measurements, camera_xy_m=(-CAMERA_TO_BUMPER_M, 0.0)):
     """(M, 2) 1-sigma noise and (M,) x-y covariance of the measurements.
 
@@ -203,10 +209,14 @@ def measurement_noise(config, measurements, camera_xy_m=(-CAMERA_TO_BUMPER_M, 0.
     both = np.all(np.isfinite(reported), axis=1)
     with np.errstate(divide='ignore', invalid='ignore'):
         tan_bearing = (z[:, 1] - camera_xy_m[1]) / (z[:, 0] - camera_xy_m[0])
-    covariance = np.where(both & np.isfinite(tan_bearing),
-                          std[:, 0] ** 2 * np.nan_to_num(tan_bearing), 0.0)
-    # Keep R positive definite whatever the reported numbers.
-    limit = 0.99 * std[:, 0] * std[:, 1]
+    tan_bearing = np.where(both & np.isfinite(tan_bearing), tan_bearing, 0.0)
+    covariance = std[:, 0] ** 2 * tan_bearing
+    # The lateral variance holds the depth part; where a reported one is smaller, the
+    # depth part plus a floor (R stays positive definite).
+    std[:, 1] = np.where(both, np.sqrt(np.maximum(
+        std[:, 1] ** 2, (tan_bearing * std[:, 0]) ** 2 + LATERAL_RESIDUAL_STD_M ** 2)),
+        std[:, 1])
+    limit = 0.999 * std[:, 0] * std[:, 1]
     return std, np.clip(covariance, -limit, limit)
 
 

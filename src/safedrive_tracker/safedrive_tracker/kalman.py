@@ -46,6 +46,7 @@ WIDTH_STD_M = 0.1        # spread of a class's width (side-face offset)
 WIDTH_CUE_STD_M = 0.3    # measured width difference that costs 1 (ranging's width jitter)
 WIDTH_CUE_MAX = 9.0      # the width cue never adds more than 3 sigma
 PAIRS_PER_CHUNK = 65536  # association cost in blocks of tracks: memory O(block), not O(N M)
+DENSE_LIMIT = 250_000    # a gated cost matrix up to this size is solved in one piece
 
 
 @dataclass
@@ -201,90 +202,98 @@ class KalmanTracker(TrackerBase):
         return jump, variance, possible
 
     def _pair_costs(self, tracks, cue, meas, gate_chi2):
-        """Gated (track, measurement, face, cost) of `tracks` x `meas`, in blocks."""
+        """Gated pairs of `tracks` x `meas`, computed in blocks of tracks: arrays of
+        track index, measurement index, face jump and cost."""
         z, std, cov_xy, bound, width, classes = cue
         found = []
+        tracks, meas = np.asarray(tracks, int), np.asarray(meas, int)
         if len(tracks) == 0 or len(meas) == 0:
-            return found
+            return [np.zeros(0, int)] * 3 + [np.zeros(0)]
         zm, rm, bm, wm = z[meas], std[meas] ** 2, bound[meas], width[meas]
         cm_xy = cov_xy[meas]
-        cm = np.array([classes[j] for j in meas])
+        names = sorted(set(classes) | {b.class_name for b in self._books})
+        code = {name: i for i, name in enumerate(names)}
+        cm = np.array([code[classes[j]] for j in meas])
+        books = self._books
+        track_class = np.array([code[books[t].class_name] for t in tracks])
+        track_width = np.array([books[t].measured_width_m for t in tracks])
+        # A face change explains a detection only where the track's own motion cannot
+        # (no jump outside the gate) and that motion is known (a young track would
+        # otherwise take its first movements for face changes).
+        established = np.array([books[t].updates >= JUMP_MIN_UPDATES
+                                and self._stamp_s - books[t].last_jump_s
+                                >= JUMP_MIN_INTERVAL_S for t in tracks], dtype=bool)
         block = max(1, PAIRS_PER_CHUNK // len(meas))
         for start in range(0, len(tracks), block):
-            chunk = np.asarray(tracks[start:start + block])
-            jump, jump_var, possible = self._jumps(chunk)
-            predicted = self._x[chunk, None, :2] + jump                   # (C, 5, 2)
-            y = zm[None, :, None, :] - predicted[:, None, :, :]            # (C, M, 5, 2)
-            y[..., 0] = np.where(bm[None, :, None] & (y[..., 0] > 0.0), 0.0, y[..., 0])
+            part = slice(start, start + block)
+            chunk = tracks[part]
+            # The detection where the track's motion puts it (no face change).
             P = self._P[chunk]
-            a = P[:, None, None, 0, 0] + jump_var[:, None, :, 0] + rm[None, :, None, 0]
-            d = P[:, None, None, 1, 1] + jump_var[:, None, :, 1] + rm[None, :, None, 1]
-            b = P[:, None, None, 0, 1] + cm_xy[None, :, None] + np.zeros_like(a)
-            det = a * d - b * b
-            mahalanobis = (d * y[..., 0] ** 2 - 2.0 * b * y[..., 0] * y[..., 1]
-                           + a * y[..., 1] ** 2) / det
-            # + log det S: of two tracks equally far in sigmas, the sharper one is likelier.
-            face_cost = np.full(5, self.config.face_change_cost)
-            face_cost[0] = 0.0
-            cost = mahalanobis + np.log(det) + face_cost
-            track_width = np.array([self._books[t].measured_width_m for t in chunk])
+            y = zm[None, :, :] - self._x[chunk, None, :2]                 # (C, M, 2)
+            y[..., 0] = np.where(bm[None, :] & (y[..., 0] > 0.0), 0.0, y[..., 0])
+            a = P[:, None, 0, 0] + rm[None, :, 0]
+            d = P[:, None, 1, 1] + rm[None, :, 1]
+            b = P[:, None, 0, 1] + cm_xy[None, :]
+            mahalanobis, log_det = _mahalanobis(y, a, b, d)
+            same = track_class[part, None] == cm[None, :]
             with np.errstate(invalid='ignore'):
-                width_cost = np.minimum(((wm[None, :] - track_width[:, None])
-                                         / WIDTH_CUE_STD_M) ** 2, WIDTH_CUE_MAX)
-            cost += np.nan_to_num(width_cost, nan=0.0)[:, :, None]
-            same_class = (np.array([self._books[t].class_name for t in chunk])[:, None]
-                          == cm[None, :])
-            # A face change explains a detection only where the track's own motion cannot
-            # (no jump outside the gate) and that motion is known (a young track would
-            # otherwise take its first movements for face changes).
-            within = mahalanobis <= gate_chi2
-            established = np.array([self._books[t].updates >= JUMP_MIN_UPDATES
-                                    and self._stamp_s - self._books[t].last_jump_s
-                                    >= JUMP_MIN_INTERVAL_S for t in chunk])
-            jump_ok = ~within[:, :, :1] & established[:, None, None]
-            within[:, :, 1:] &= jump_ok
-            allowed = same_class[:, :, None] & possible[:, None, :] & within
-            cost = np.where(allowed, cost, np.inf)
-            face = np.argmin(cost, axis=2)
-            best = np.take_along_axis(cost, face[..., None], axis=2)[..., 0]
-            rows, cols = np.nonzero(np.isfinite(best))
-            found += [(int(chunk[r]), int(meas[c]), int(face[r, c]), float(best[r, c]))
-                      for r, c in zip(rows, cols)]
-        return found
+                width_cost = np.nan_to_num(np.minimum(
+                    ((wm[None, :] - track_width[part, None]) / WIDTH_CUE_STD_M) ** 2,
+                    WIDTH_CUE_MAX), nan=0.0)
+            # + log det S: of two tracks equally far in sigmas, the sharper one is likelier.
+            cost = np.where(same & (mahalanobis <= gate_chi2),
+                            mahalanobis + log_det + width_cost, np.inf)
+            face = np.zeros(cost.shape, int)
+            # Face changes only where that fails for an established track of the class.
+            rows, cols = np.nonzero(np.isinf(cost) & same & established[part, None])
+            if len(rows):
+                jump, jump_var, possible = self._jumps(chunk[rows])        # (K, 5, ...)
+                yj = zm[cols, None, :] - (self._x[chunk[rows], None, :2] + jump)
+                yj[..., 0] = np.where(bm[cols, None] & (yj[..., 0] > 0.0), 0.0, yj[..., 0])
+                aj = a[rows, cols, None] + jump_var[..., 0]
+                dj = d[rows, cols, None] + jump_var[..., 1]
+                mj, log_det_j = _mahalanobis(yj, aj, b[rows, cols, None], dj)
+                cj = np.where(possible & (mj <= gate_chi2),
+                              mj + log_det_j + self.config.face_change_cost, np.inf)
+                cj[:, 0] = np.inf
+                best_jump = np.argmin(cj, axis=1)
+                cost[rows, cols] = cj[np.arange(len(rows)), best_jump] + width_cost[rows, cols]
+                face[rows, cols] = best_jump
+            rows, cols = np.nonzero(np.isfinite(cost))
+            found.append((chunk[rows], meas[cols], face[rows, cols], cost[rows, cols]))
+        return [np.concatenate(column) for column in zip(*found)]
 
     def _associate(self, cue, gate_chi2, tracks=None, meas=None):
-        """(track, measurement, jump) triples: Hungarian on the gated cost, per connected
-        group of tracks and detections (the cost matrix never spans all N x M)."""
-        tracks = list(range(len(self._books))) if tracks is None else tracks
-        meas = list(range(len(cue[0]))) if meas is None else meas
-        edges = self._pair_costs(tracks, cue, meas, gate_chi2)
-        if not edges:
+        """(track, measurement, jump) triples: Hungarian on the gated cost. A large problem
+        is split into connected groups of tracks and detections, so that no cost matrix
+        spans all N x M."""
+        tracks = np.arange(len(self._books)) if tracks is None else tracks
+        meas = np.arange(len(cue[0])) if meas is None else meas
+        t_index, m_index, face, cost = self._pair_costs(tracks, cue, meas, gate_chi2)
+        if len(cost) == 0:
             return []
-        track_nodes = sorted({e[0] for e in edges})
-        meas_nodes = sorted({e[1] for e in edges})
-        t_pos = {t: i for i, t in enumerate(track_nodes)}
-        m_pos = {m: i + len(track_nodes) for i, m in enumerate(meas_nodes)}
-        size = len(track_nodes) + len(meas_nodes)
-        rows = [t_pos[e[0]] for e in edges]
-        cols = [m_pos[e[1]] for e in edges]
-        graph = coo_matrix((np.ones(len(edges)), (rows, cols)), shape=(size, size))
-        _, label = connected_components(graph, directed=False)
-        groups = {}
-        for edge in edges:
-            groups.setdefault(label[t_pos[edge[0]]], []).append(edge)
+        track_nodes, t_pos = np.unique(t_index, return_inverse=True)
+        meas_nodes, m_pos = np.unique(m_index, return_inverse=True)
+        if len(track_nodes) * len(meas_nodes) <= DENSE_LIMIT:
+            label = np.zeros(len(track_nodes) + len(meas_nodes), int)
+        else:
+            size = len(track_nodes) + len(meas_nodes)
+            graph = coo_matrix((np.ones(len(cost)), (t_pos, m_pos + len(track_nodes))),
+                               shape=(size, size))
+            _, label = connected_components(graph, directed=False)
         pairs = []
-        for group in groups.values():
-            g_tracks = sorted({e[0] for e in group})
-            g_meas = sorted({e[1] for e in group})
-            cost = np.full((len(g_tracks), len(g_meas)), GATED)
-            face = np.zeros_like(cost, dtype=int)
-            rows = {t: i for i, t in enumerate(g_tracks)}
-            cols = {m: i for i, m in enumerate(g_meas)}
-            for t, m, f, c in group:
-                cost[rows[t], cols[m]], face[rows[t], cols[m]] = c, f
-            for r, c in zip(*linear_sum_assignment(cost)):
-                if cost[r, c] < GATED:
-                    pairs.append((g_tracks[r], g_meas[c], int(face[r, c])))
+        edge_group = label[t_pos]
+        for group in np.unique(edge_group):
+            edges = edge_group == group
+            g_tracks, g_t = np.unique(t_pos[edges], return_inverse=True)
+            g_meas, g_m = np.unique(m_pos[edges], return_inverse=True)
+            matrix = np.full((len(g_tracks), len(g_meas)), GATED)
+            faces = np.zeros(matrix.shape, int)
+            matrix[g_t, g_m], faces[g_t, g_m] = cost[edges], face[edges]
+            for r, c in zip(*linear_sum_assignment(matrix)):
+                if matrix[r, c] < GATED:
+                    pairs.append((int(track_nodes[g_tracks[r]]), int(meas_nodes[g_meas[c]]),
+                                  int(faces[r, c])))
         return pairs
 
     def _second_chance(self, pairs, cue):
@@ -421,7 +430,14 @@ class KalmanTracker(TrackerBase):
                 age_frames=book.age_frames, missed_frames=book.missed_frames,
                 last_measurement=book.last_measurement,
                 longitudinal_std_m=float(np.sqrt(a[i])), lateral_std_m=float(np.sqrt(d[i])),
-                covariance=tuple(float(v) for v in covariance[i].ravel()),
+                covariance=tuple(covariance[i].ravel().tolist()),
                 length_m=length,
                 width_m=measured_width if math.isfinite(measured_width) else width))
         return estimates
+
+
+def _mahalanobis(y, a, b, d):
+    """y^T S^-1 y and log det S for S = [[a, b], [b, d]] (arrays broadcasting with y[..., 0])."""
+    det = a * d - b * b
+    return (d * y[..., 0] ** 2 - 2.0 * b * y[..., 0] * y[..., 1]
+            + a * y[..., 1] ** 2) / det, np.log(det)

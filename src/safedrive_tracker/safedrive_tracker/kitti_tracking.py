@@ -4,7 +4,9 @@ Per sequence the labelled objects (DontCare left out) are the truth, in the vehi
 of the ranging camera model (the sequence's P2, the ranging node's mount): the centre of
 each 3D box's face nearest the bumper, which is what ranging measures and the tracker
 publishes. Two inputs feed the tracker:
-- 'truth': those same near-face points (the tracker alone is judged; no ranging error);
+- 'truth': those same near-face points (the tracker alone is judged; no ranging error),
+  reported with a sigma of TRUTH_STD_M, about the labels' own accuracy (3D boxes fitted
+  to lidar points), as a perfect ranging would report it;
 - 'ranged': the label's 2D boxes ranged by the ranging core (range_boxes with the ranging
   node's defaults), with ranging's per-object sigma when it reports one.
 Both get the ranging statuses (BEYOND_MAX_RANGE past the ranging limit), so the tracker
@@ -30,6 +32,7 @@ from safedrive_tracker.core import make_tracker, STATE_CONFIRMED, STATE_TENTATIV
 
 INPUTS = ('truth', 'ranged')
 GATE_M = 2.0
+TRUTH_STD_M = 0.3            # sigma the 'truth' input reports, both axes [m]
 PERIOD_S = 0.1
 VELOCITY_BASE_S = 0.5        # truth velocity: positions differenced over this time
 CROSSING_MPS = 5.0           # an object whose truth |lateral velocity| reaches this crosses
@@ -125,6 +128,7 @@ def measurements(data, input_kind, ranging_config):
             result.append([Measurement(
                 o.class_name, o.face_xy[0], o.face_xy[1],
                 STATUS_BEYOND_MAX_RANGE if o.face_xy[0] > data.max_range_m else STATUS_OK,
+                longitudinal_std_m=TRUTH_STD_M, lateral_std_m=TRUTH_STD_M,
                 truth_id=o.truth_id) for o in objects])
         else:
             result.append(_ranged(data.camera, objects, ranging_config))
