@@ -203,13 +203,19 @@ def run_raw_drive(args, values):
     estimate_pitch = bool(values.get('estimate_pitch', DEFAULTS['estimate_pitch'])) \
         and not args.no_pitch
     tau = float(values.get('pitch_correlation_s', DEFAULTS['pitch_correlation_s']))
-    text, _ = raw_drive_eval.evaluate_drive(args.raw_drive, mount, config, estimate_pitch,
-                                            tau, args.cache)
+    text, rows = raw_drive_eval.evaluate_drive(args.raw_drive, mount, config, estimate_pitch,
+                                               tau, args.cache)
     print(text, flush=True)
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        (out / f'ranging_{Path(args.raw_drive).name}.txt').write_text(text + '\n')
+        stem = out / f'ranging_{Path(args.raw_drive).name}'
+        stem.with_suffix('.txt').write_text(text + '\n')
+        print(f'wrote {stem}.txt')
+        if any(r[1] for r in rows):
+            raw_drive_eval.plot_lead(rows, stem.with_suffix('.png'),
+                                     f'{Path(args.raw_drive).name}: detector boxes vs lidar')
+            print(f'wrote {stem}.png')
     return 0
 
 

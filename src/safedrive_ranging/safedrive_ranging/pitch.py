@@ -38,8 +38,9 @@ class HorizonEstimator:
     """Stateful: range the frames of one camera in time order."""
 
     def __init__(self, config, correlation_s=1.0, enabled=True, estimated_share=0.7,
-                 remember_widths=True):
+                 remember_widths=True, horizon_std_floor_px=3.0):
         self.config = config
+        self.horizon_std_floor_px = horizon_std_floor_px
         # Frame to frame, the widths of whole objects for when they are cut off.
         self.memory = WidthMemory() if remember_widths else None
         self.correlation_s = correlation_s
@@ -92,9 +93,11 @@ class HorizonEstimator:
         # Leave-one-out: object i gets the horizon of the prior and the others.
         loo_total = total - wr
         loo = (info_prior * mean + (wr * d).sum() - wr * d) / loo_total
+        # The estimate's own sigma is optimistic: the same cars, with the same height
+        # errors, inform it frame after frame. Never surer than horizon_std_floor_px.
+        loo_std = np.maximum(1.0 / np.sqrt(loo_total), self.horizon_std_floor_px)
         result = range_boxes(camera, boxes, class_names, self.config,
-                             horizon_offset_px=loo, horizon_std_px=1.0 / np.sqrt(loo_total),
-                             **own)
+                             horizon_offset_px=loo, horizon_std_px=loo_std, **own)
         self.offset_px, self.variance_px2 = float(estimate), float(1.0 / total)
         std = np.sqrt(self.variance_px2)
         source = PITCH_ESTIMATED if std < self.estimated_share * prior_std else \

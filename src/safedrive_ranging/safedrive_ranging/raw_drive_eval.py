@@ -68,3 +68,25 @@ def evaluate_drive(drive_dir, mount, config, estimate_pitch=True, correlation_s=
             lines.append(f'all detections with lidar truth, {STATUS_NAMES[status]}: n={len(e)}, '
                          f'RMSE {np.sqrt(np.mean(e ** 2)):.2f} m, bias {e.mean():+.2f} m')
     return '\n'.join(lines), rows
+
+
+def plot_lead(rows, path, title):
+    """Lead car: ranging (with its 1-sigma band) and the lidar, frame by frame."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    lead = np.array([(r[0], r[3], r[4], r[5]) for r in rows if r[1]], float).reshape(-1, 4)
+    figure, axis = plt.subplots(figsize=(8, 3.6))
+    axis.plot(lead[:, 0], lead[:, 3], 'k.-', label='lidar (nearest cluster in the box)')
+    axis.plot(lead[:, 0], lead[:, 1], 'C0.-', label='ranging')
+    axis.fill_between(lead[:, 0], lead[:, 1] - lead[:, 2], lead[:, 1] + lead[:, 2],
+                      color='C0', alpha=0.2, label='ranging 1 sigma')
+    axis.set_xlabel('frame')
+    axis.set_ylabel('lead car, near face from the bumper [m]')
+    axis.grid(alpha=0.3)
+    axis.legend()
+    axis.set_title(title, fontsize=9)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
