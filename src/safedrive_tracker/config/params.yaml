@@ -5,6 +5,7 @@ tracker:
     method: 'kalman'
     max_missed_frames: 0
     max_time_gap_s: 1.0
+    reported_std_scale: 1.0
     longitudinal_std_per_m2: 0.001
     longitudinal_std_fraction: 0.025
     longitudinal_std_min_m: 0.3

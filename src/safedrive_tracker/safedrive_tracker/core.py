@@ -45,6 +45,10 @@ class TrackerConfig:
     # (4.5-6.2 m, detector at 640x192) the range scatters 0.29 m RMS about a local line
     # while the ego moves, with single jumps of 1.2 m. It governs objects nearer than
     # ~11 m only (hypot(k d^2, f d) = 0.3 m there).
+    # Ranging's own sigmas are multiplied by this. 1 (taken as they are) was best of
+    # 1 / 1.5 / 2 on the even KITTI tracking sequences, although ranging's normalised
+    # errors have an RMS of ~1.5 there: its tail is heavy, not its core wide.
+    reported_std_scale: float = 1.0
     longitudinal_std_per_m2: float = 0.001
     longitudinal_std_fraction: float = 0.025
     longitudinal_std_min_m: float = 0.3
@@ -122,7 +126,8 @@ class TrackerConfig:
                 raise ValueError(f'{item.name} must be a finite number, got {value!r}')
             if value < 0:
                 raise ValueError(f'{item.name} must be >= 0, got {value!r}')
-        for name in ('max_time_gap_s', 'gate_chi2', 'second_chance_gate_chi2',
+        for name in ('max_time_gap_s', 'gate_chi2', 'reported_std_scale',
+                     'second_chance_gate_chi2',
                      'confirmation_updates', 'max_coast_s', 'tentative_max_coast_s',
                      'max_range_m', 'euclidean_longitudinal_gate_m',
                      'euclidean_lateral_gate_m', 'lateral_std_near_m', 'lateral_std_far_m',
@@ -205,7 +210,7 @@ def measurement_noise(config, measurements, camera_xy_m=(-CAMERA_TO_BUMPER_M, 0.
     reported = np.array([[m.longitudinal_std_m, m.lateral_std_m] for m in measurements],
                         float).reshape(-1, 2)
     reported[~(reported > 0.0)] = np.nan           # 0 (a message's default) is unknown too
-    std = np.where(np.isfinite(reported), reported, model)
+    std = np.where(np.isfinite(reported), reported * config.reported_std_scale, model)
     both = np.all(np.isfinite(reported), axis=1)
     with np.errstate(divide='ignore', invalid='ignore'):
         tan_bearing = (z[:, 1] - camera_xy_m[1]) / (z[:, 0] - camera_xy_m[0])

@@ -68,14 +68,24 @@ class _Book:
     # (normalised innovation squared, degrees of freedom) of the latest updates
     consistency: deque = field(default_factory=deque)
 
-    def velocity_std_scale(self, window):
-        """sqrt(mean NIS / mean dof) over the latest `window` updates, at least 1."""
+    nis_sum: float = 0.0      # sums over `consistency`, kept as it changes
+    dof_sum: float = 0.0
+
+    def add_consistency(self, nis_dof, window):
+        """Add one update's (NIS, dof), keeping the latest `window`."""
+        self.consistency.append(nis_dof)
+        self.nis_sum += nis_dof[0]
+        self.dof_sum += nis_dof[1]
         while len(self.consistency) > window:
-            self.consistency.popleft()
-        dof = sum(d for _, d in self.consistency)
-        if dof <= 0.0:
+            nis, dof = self.consistency.popleft()
+            self.nis_sum -= nis
+            self.dof_sum -= dof
+
+    def velocity_std_scale(self):
+        """sqrt(mean NIS / mean dof) over the latest updates, at least 1."""
+        if self.dof_sum <= 0.5:        # none (a satisfied bound counts 1 dof)
             return 1.0
-        return math.sqrt(max(sum(n for n, _ in self.consistency) / dof, 1.0))
+        return math.sqrt(max(self.nis_sum / self.dof_sum, 1.0))
 
     def add_width(self, width_m):
         if math.isfinite(width_m) and width_m > 0.0:
@@ -98,6 +108,7 @@ class KalmanTracker(TrackerBase):
 
     def _clear(self):
         self._x = np.zeros((0, 4))
+        self._size = np.zeros((0, 3))      # per track: class length, width, length std [m]
         self._P = np.zeros((0, 4, 4))
         self._books = []
 
@@ -132,7 +143,8 @@ class KalmanTracker(TrackerBase):
                 book.last_update_s = stamp_s
                 book.last_measurement = measurements[m]
                 book.add_width(width[m])
-                book.consistency.append(consistency[index])
+                book.add_consistency(consistency[index],
+                                     self.config.consistency_window_updates)
                 book.confirmed |= self._confirmable(book)
             elif new_stamp:
                 book.missed_frames += 1
@@ -179,8 +191,7 @@ class KalmanTracker(TrackerBase):
         object along the road, long side <-> end for one across it) (T, 5, 2), their
         variance from the class size spread (T, 5, 2), and which are possible here."""
         point = self._x[tracks, :2]
-        sizes = np.array([class_size(self._books[t].class_name) for t in tracks]
-                         ).reshape(-1, 3)
+        sizes = self._size[tracks]
         half_length, half_width, half_length_std = (sizes / 2.0).T
         # Towards the ego's centre line: a side face is the one facing us.
         s = np.where(point[:, 1] >= 0.0, 1.0, -1.0)
@@ -217,6 +228,9 @@ class KalmanTracker(TrackerBase):
         books = self._books
         track_class = np.array([code[books[t].class_name] for t in tracks])
         track_width = np.array([books[t].measured_width_m for t in tracks])
+        sizes = self._size[tracks]
+        track_jump = np.hypot(sizes[:, 0], sizes[:, 1]) / 2.0      # longest face jump
+        track_jump_var = (sizes[:, 2] / 2.0) ** 2 + WIDTH_STD_M ** 2
         # A face change explains a detection only where the track's own motion cannot
         # (no jump outside the gate) and that motion is known (a young track would
         # otherwise take its first movements for face changes).
@@ -244,8 +258,12 @@ class KalmanTracker(TrackerBase):
             cost = np.where(same & (mahalanobis <= gate_chi2),
                             mahalanobis + log_det + width_cost, np.inf)
             face = np.zeros(cost.shape, int)
-            # Face changes only where that fails for an established track of the class.
-            rows, cols = np.nonzero(np.isinf(cost) & same & established[part, None])
+            # Face changes only where that fails for an established track of the class,
+            # and the detection is within a face jump plus the gate of the track.
+            reach = (track_jump[part, None]
+                     + np.sqrt(gate_chi2 * (a + d + track_jump_var[part, None])))
+            near = y[..., 0] ** 2 + y[..., 1] ** 2 <= reach ** 2
+            rows, cols = np.nonzero(np.isinf(cost) & same & near & established[part, None])
             if len(rows):
                 jump, jump_var, possible = self._jumps(chunk[rows])        # (K, 5, ...)
                 yj = zm[cols, None, :] - (self._x[chunk[rows], None, :2] + jump)
@@ -365,11 +383,11 @@ class KalmanTracker(TrackerBase):
         if self.field_of_view is not None:
             # Margin: half the class width, so a truncated object whose near-face centre
             # has just left the image still counts as in view.
-            margin = np.array([class_size(b.class_name)[1] / 2.0 for b in self._books])
+            margin = self._size[:, 1] / 2.0
             keep &= seen | self.field_of_view.contains(points[:, 0], points[:, 1], margin)
         if np.all(keep):
             return
-        self._x, self._P = self._x[keep], self._P[keep]
+        self._x, self._P, self._size = self._x[keep], self._P[keep], self._size[keep]
         self._books = [book for book, k in zip(self._books, keep) if k]
 
     def _birth(self, measurement, z, std, stamp_s):
@@ -380,6 +398,7 @@ class KalmanTracker(TrackerBase):
         if is_upper_bound(measurement):
             variances[0] = (z[0] / 2.0) ** 2    # somewhere between the bumper and the bound
         self._x = np.vstack([self._x, state])
+        self._size = np.vstack([self._size, class_size(measurement.class_name)])
         self._P = np.concatenate([self._P, np.diag(variances)[None]])
         book = _Book(id=self._new_id(), class_name=measurement.class_name,
                      last_measurement=measurement, first_update_s=stamp_s,
@@ -401,39 +420,45 @@ class KalmanTracker(TrackerBase):
         # track that took detections of neighbouring parked cars in turn, seen on KITTI
         # 0052), the reported std grows by sqrt(mean NIS / dof), so that consumers do not
         # trust a velocity the data contradict. The filter itself is not changed.
-        window = self.config.consistency_window_updates
-        scale = np.array([b.velocity_std_scale(window) for b in self._books])
+        scale = np.array([b.velocity_std_scale() for b in self._books])
         velocity_scale = np.concatenate([np.ones((len(scale), 2)),
                                          np.repeat(scale[:, None], 2, axis=1)], axis=1)
         covariance = P * velocity_scale[:, :, None] * velocity_scale[:, None, :]
-        points = self._x[:, :2]
+        # Plain Python numbers in one go (numpy scalars one by one cost more than the rest).
+        state = self._x.tolist()
+        stds = np.sqrt(np.column_stack([largest, covariance[:, 2, 2], covariance[:, 3, 3],
+                                        a, d])).tolist()
+        flat = covariance.reshape(len(covariance), 16).tolist()
+        widths = np.where(self._measured_widths() > 0.0, self._measured_widths(),
+                          self._size[:, 1]).tolist()
+        lengths = self._size[:, 0].tolist()
         ego_known = ego_speed_mps is not None
         estimates = []
         for i, book in enumerate(self._books):
-            vx, vy = (float(v) for v in self._x[i, 2:])
+            x, y, vx, vy = state[i]
             if not book.confirmed:
-                state = STATE_TENTATIVE
+                status = STATE_TENTATIVE
             else:
-                state = STATE_CONFIRMED if book.missed_frames == 0 else STATE_COASTING
-            length, width, _ = class_size(book.class_name)
-            measured_width = book.measured_width_m
+                status = STATE_CONFIRMED if book.missed_frames == 0 else STATE_COASTING
+            position_std, vx_std, vy_std, x_std, y_std = stds[i]
             estimates.append(TrackEstimate(
-                id=book.id, class_name=book.class_name, state=state,
-                longitudinal_m=float(points[i, 0]), lateral_m=float(points[i, 1]),
+                id=book.id, class_name=book.class_name, state=status,
+                longitudinal_m=x, lateral_m=y,
                 velocity_longitudinal_mps=vx, velocity_lateral_mps=vy,
-                position_std_m=float(np.sqrt(largest[i])),
-                velocity_longitudinal_std_mps=float(np.sqrt(covariance[i, 2, 2])),
-                velocity_lateral_std_mps=float(np.sqrt(covariance[i, 3, 3])),
+                position_std_m=position_std,
+                velocity_longitudinal_std_mps=vx_std, velocity_lateral_std_mps=vy_std,
                 absolute_velocity_valid=ego_known,
                 absolute_velocity_longitudinal_mps=vx + ego_speed_mps if ego_known else 0.0,
                 absolute_velocity_lateral_mps=vy if ego_known else 0.0,
                 age_frames=book.age_frames, missed_frames=book.missed_frames,
                 last_measurement=book.last_measurement,
-                longitudinal_std_m=float(np.sqrt(a[i])), lateral_std_m=float(np.sqrt(d[i])),
-                covariance=tuple(covariance[i].ravel().tolist()),
-                length_m=length,
-                width_m=measured_width if math.isfinite(measured_width) else width))
+                longitudinal_std_m=x_std, lateral_std_m=y_std, covariance=tuple(flat[i]),
+                length_m=lengths[i], width_m=widths[i]))
         return estimates
+
+    def _measured_widths(self):
+        """(T,) mean measured width per track; NaN where none was measured."""
+        return np.array([b.measured_width_m for b in self._books], float)
 
 
 def _mahalanobis(y, a, b, d):

@@ -29,6 +29,7 @@ DESCRIPTIONS = {
     'max_missed_frames': 'euclidean: purge after this many missed frames (stamps); 0 = 3 '
                          '(the paper)',
     'max_time_gap_s': 'a stamp gap longer than this resets the tracker [s]',
+    'reported_std_scale': "ranging's own sigmas are multiplied by this",
     'longitudinal_std_per_m2': 'range noise model where ranging gives no sigma: road-plane '
                                'term k * d^2 [1/m] (0.001: 1% at 10 m, 5% at 50 m)',
     'longitudinal_std_fraction': 'range noise model: box jitter term f * d, combined as '

@@ -112,11 +112,11 @@ def kitti_tracking_main(args):
     finally:
         if stream is not None:
             stream.close()
+    names = sorted({s.name for s in summaries} - {'all'})
     if args.totals_only:
         summaries = [s for s in summaries if s.name == 'all']
-    names = sorted({s.name for s in summaries} - {'all'})
     text = (f'Tracker on KITTI tracking labels in {args.kitti_tracking} (sequences '
-            f'{" ".join(names) or "all"}), 10 Hz\n'
+            f'{" ".join(names)}), 10 Hz\n'
             + format_table(kitti_tracking.COLUMNS, kitti_tracking.table_rows(summaries))
             + '\n' + kitti_tracking.LEGEND)
     print(text)
