@@ -1,17 +1,29 @@
-"""safedrive-bench: the whole graph's latency, CPU, memory and highest drop-free rate.
+"""safedrive-bench: the whole graph's sustained rate, latency, CPU and memory, per configuration.
 
-Starts the graph once (emulator + five nodes), then replays the bag at rate 1 (real time,
-10 Hz) and at increasing rates until frames drop, recording each run. Per run: dropped
-frames (camera frames with no /danger of the same stamp), per-stage and end-to-end latency
-(recorder clock: when each stage's output appeared after the image), CPU use of each node
-during the replay. At the end: peak memory (VmHWM) of each node. Prints a table and
-writes it to OUT/bench.txt.
+For each configuration (detector settings; `default` = the shipped params.yaml files) and
+each repetition, interleaved (A, B, A, B, ...), so that a change in the machine's load
+hits every configuration alike:
+1. the detector core in this process, graph stopped: bare inference (onnxruntime's run
+   on a prepared input) and Detector.detect() (letterbox + inference + decoding + NMS),
+   median ms over real frames of drive 0052;
+2. the graph (emulator + five nodes) started with that configuration, the bag replayed at
+   each rate in turn (rate 1 = real time, 10 Hz), recorded; a repetition stops going
+   faster after the first rate that dropped frames in steady state.
+Per run: dropped frames (camera frames with no /danger of the same stamp), split into
+start-up drops (before the first answered frame) and steady drops (after it), the frames
+the detector itself never answered, per-stage and end-to-end latency (recorder clock),
+CPU of each node. Verdict per configuration: the highest rate at which this and every
+lower rate had no steady drop in every repetition. Prints the tables and writes them to
+OUT/bench.txt.
 """
 import argparse
 import os
 from pathlib import Path
 import shutil
 import sys
+import time
+
+import numpy as np
 
 from safedrive_bringup.recording import read_recording, source_image_stamps
 from safedrive_bringup.report import summarize
@@ -19,6 +31,24 @@ from safedrive_bringup.session import GraphError, GraphSession
 
 NODES = ('detect', 'ranging', 'tracker', 'danger', 'haptics')
 TOOLS = ('player', 'recorder')   # measuring tools, not part of the graph
+# Named detector configurations (parameter overrides of the detect node).
+CONFIGS = {
+    'default': {},
+    'threads1': {'threads': 1},
+    'threads2': {'threads': 2},
+    'fp32-640': {'precision': 'fp32', 'input_width': 640, 'input_height': 192,
+                 'band_height_px': 0, 'threads': 2},      # the previous default
+    'int8-640': {'precision': 'int8', 'input_width': 640, 'input_height': 192,
+                 'band_height_px': 0, 'threads': 1},      # the default without its band
+    'int8-640-band128': {'precision': 'int8', 'input_width': 640, 'input_height': 192,
+                         'band_height_px': 128, 'band_width_px': 640, 'threads': 1},
+    'int8-832-t1': {'precision': 'int8', 'input_width': 832, 'input_height': 256,
+                    'band_height_px': 0, 'threads': 1},
+    'int8-832-t2': {'precision': 'int8', 'input_width': 832, 'input_height': 256,
+                    'band_height_px': 0, 'threads': 2},
+}
+STARTUP_FRAMES = 10   # 1 s of camera frames at 10 Hz
+KITTI_FRAMES = Path('raw') / '2011_09_26' / '2011_09_26_drive_0052_sync' / 'image_02' / 'data'
 
 
 def cpu_seconds(pid):
@@ -41,6 +71,21 @@ def peak_memory_mb(pid):
     return float('nan')
 
 
+def drop_counts(recording, source_stamps):
+    """(start-up drops, steady drops, frames without detections) of one run.
+
+    Start-up drops: frames before the first answered one, within the first STARTUP_FRAMES
+    (a late subscription match); every other unanswered frame is a steady drop, so a run
+    that answers nothing has no clean start-up but STARTUP_FRAMES, the rest steady.
+    """
+    answered = recording.messages['danger']
+    first = next((i for i, s in enumerate(source_stamps) if s in answered), len(source_stamps))
+    first = min(first, STARTUP_FRAMES)
+    steady = sum(1 for s in source_stamps[first:] if s not in answered)
+    undetected = sum(1 for s in source_stamps if s not in recording.received['detections'])
+    return first, steady, undetected
+
+
 def run_at_rate(session, bag, rate, out_dir, source_stamps):
     pids = session.node_pids()
     recording_dir = out_dir / f'rate_{rate:g}'
@@ -61,29 +106,128 @@ def run_at_rate(session, bag, rate, out_dir, source_stamps):
     session.stop_recording()
     recording = read_recording(recording_dir, keep=('danger',), publish_log=publish_log)
     summary = summarize(recording, source_stamps)
-    return {'rate': rate, 'fps': 10.0 * rate, 'summary': summary, 'cpu_percent': cpu}
+    startup, steady, undetected = drop_counts(recording, source_stamps)
+    return {'rate': rate, 'fps': 10.0 * rate, 'summary': summary, 'cpu_percent': cpu,
+            'startup_drops': startup, 'steady_drops': steady, 'undetected': undetected}
 
 
-def format_table(runs, memory_mb, frames):
-    lines = [f'safedrive benchmark: {frames} camera frames per run, nominal 10 Hz at rate 1',
-             'CPU: % of one core while the bag plays (the machine has 2 cores)',
-             '', 'rate  fps   dropped  e2e p50 ms  e2e p95 ms  '
-             + '  '.join(f'{n[:8]:>8}' for n in NODES + TOOLS)]
-    for run in runs:
-        e2e = run['summary']['latency']['end to end (image -> danger)']
-        lines.append(f"{run['rate']:>4g} {run['fps']:>4.0f} {run['summary']['dropped_frames']:>8}"
-                     f'  {e2e[1]:>10.1f}  {e2e[2]:>10.1f}  '
-                     + '  '.join(f"{run['cpu_percent'][n]:>8.0f}" for n in NODES + TOOLS))
-    base = runs[0]['summary']['latency']
-    lines += ['', 'per-stage latency at rate 1                  frames   p50 ms   p95 ms   max ms',
-              '(image: player publish time; the rest: recorder receive time; one clock)']
-    for name, (count, p50, p95, worst) in base.items():
-        lines.append(f'  {name:<45} {count:>6} {p50:>8.1f} {p95:>8.1f} {worst:>8.1f}')
-    lines += ['', 'peak memory (VmHWM) per node: ' + ', '.join(
-        f'{n} {memory_mb[n]:.0f} MB' for n in NODES)]
-    clean = [r['rate'] for r in runs if r['summary']['dropped_frames'] == 0]
-    lines.append('highest replay rate with no dropped frame: '
-                 + (f'{max(clean):g} ({10 * max(clean):.0f} fps)' if clean else 'none'))
+def detect_parameters(overrides):
+    """The detect node's parameters: its params.yaml with `overrides` applied."""
+    import yaml
+    from safedrive_common.paths import package_share
+    params = yaml.safe_load((package_share('safedrive_detect') / 'config' /
+                             'params.yaml').read_text())['detect']['ros__parameters']
+    return dict(params, **overrides)
+
+
+def time_core(overrides, frames, repeats=2):
+    """(bare inference ms, Detector.detect() ms), medians, for the node's configuration."""
+    from dataclasses import fields
+    from safedrive_detect.detector import Detector, DetectorConfig
+    names = {f.name for f in fields(DetectorConfig)}
+    params = detect_parameters(overrides)
+    detector = Detector(DetectorConfig(**{k: v for k, v in params.items() if k in names}))
+    for rgb in frames[:3]:
+        detector.detect(rgb)
+    bare, full = [], []
+    for _ in range(repeats):
+        for rgb in frames:
+            start = time.perf_counter()
+            detector.detect(rgb)
+            full.append(time.perf_counter() - start)
+            bare.append(detector.last_timings_ms['inference'] / 1e3)
+    return 1e3 * float(np.median(bare)), 1e3 * float(np.median(full))
+
+
+def load_frames(kitti_dir, count=20):
+    import cv2
+    paths = sorted((Path(kitti_dir) / KITTI_FRAMES).glob('*.png'))[::4][:count]
+    return [np.ascontiguousarray(cv2.imread(str(p))[..., ::-1]) for p in paths]
+
+
+def graph_round(name, bag, rates, out_dir, source_stamps):
+    """Start the graph with configuration `name`, replay at each rate; runs and memory."""
+    runs = []
+    with GraphSession(out_dir, parameters={'detect': CONFIGS[name]}) as session:
+        session.wait_until_connected()
+        for rate in rates:
+            run = run_at_rate(session, bag, rate, out_dir, source_stamps)
+            runs.append(run)
+            session.say(f"{name} rate {rate:g}: {run['steady_drops']} dropped in steady "
+                        f"state, {run['startup_drops']} at start-up")
+            if run['steady_drops']:
+                break
+        memory = {n: peak_memory_mb(session.node_pids()[n]) for n in NODES}
+    return runs, memory
+
+
+def sustained_rate(rounds, rates):
+    """Highest rate at which it and every lower rate had no steady drop in every round."""
+    best = None
+    for rate in sorted(rates):
+        results = [next((r for r in runs if r['rate'] == rate), None) for runs in rounds]
+        if any(r is None or r['steady_drops'] for r in results):
+            break
+        best = rate
+    return best
+
+
+def _median(values):
+    values = [v for v in values if np.isfinite(v)]
+    return float(np.median(values)) if values else float('nan')
+
+
+def format_tables(results, rates, frames, repeats):
+    lines = [f'safedrive benchmark: {frames} camera frames per run (drive 0052), nominal 10 Hz '
+             f'at rate 1; {repeats} repetitions per configuration, interleaved; '
+             f'{os.cpu_count()} CPUs', '']
+    lines.append('detector: bare inference vs Detector.detect() (this process, graph stopped) '
+                 'vs the node in the graph (image -> detections p50 at rate 1) [ms]')
+    lines.append(f'{"config":<10}{"bare":>8}{"detect()":>10}{"node":>8}'
+                 f'{"detect/bare":>13}{"node/detect":>13}   overrides')
+    for name, result in results.items():
+        bare = _median([b for b, _ in result['core']])
+        full = _median([f for _, f in result['core']])
+        node = _median([runs[0]['summary']['latency']['image -> detections'][1]
+                        for runs in result['rounds'] if runs])
+        lines.append(f'{name:<10}{bare:>8.1f}{full:>10.1f}{node:>8.1f}{full / bare:>13.2f}'
+                     f'{node / full:>13.2f}   {CONFIGS[name] or "(params.yaml)"}')
+    lines += ['', 'per run: steady drops (start-up drops) per repetition; medians over '
+              'repetitions of e2e latency and CPU (% of one core)',
+              f'{"config":<10}{"rate":>5}{"fps":>5}  {"drops (start-up)":<22}{"no det":>7}'
+              f'{"e2e p50":>9}{"e2e p95":>9}  ' + ''.join(f'{n[:8]:>9}' for n in NODES + TOOLS)]
+    for name, result in results.items():
+        for rate in rates:
+            runs = [r for rs in result['rounds'] for r in rs if r['rate'] == rate]
+            if not runs:
+                continue
+            drops = ' '.join(f"{r['steady_drops']}({r['startup_drops']})" for r in runs)
+            e2e = [r['summary']['latency']['end to end (image -> danger)'] for r in runs]
+            lines.append(
+                f'{name:<10}{rate:>5g}{10 * rate:>5.0f}  {drops:<22}'
+                f"{_median([r['undetected'] for r in runs]):>7.0f}"
+                f'{_median([e[1] for e in e2e]):>9.1f}{_median([e[2] for e in e2e]):>9.1f}  '
+                + ''.join(f"{_median([r['cpu_percent'][n] for r in runs]):>9.0f}"
+                          for n in NODES + TOOLS))
+    first = next(iter(results.values()))
+    base = next((r for rs in first['rounds'] for r in rs if r['rate'] == rates[0]), None)
+    if base is not None:
+        lines += ['', f'per-stage latency, {next(iter(results))}, rate {rates[0]:g}, first '
+                  'repetition        frames   p50 ms   p95 ms   max ms',
+                  '(image: player publish time; the rest: recorder receive time; one clock)']
+        for stage, (count, p50, p95, worst) in base['summary']['latency'].items():
+            lines.append(f'  {stage:<45} {count:>6} {p50:>8.1f} {p95:>8.1f} {worst:>8.1f}')
+    lines.append('')
+    for name, result in results.items():
+        memory = result['memory']
+        lines.append(f'{name}: peak memory (VmHWM) ' + ', '.join(
+            f'{n} {memory.get(n, float("nan")):.0f} MB' for n in NODES))
+    lines.append('')
+    for name, result in results.items():
+        best = sustained_rate(result['rounds'], rates)
+        lines.append(f'{name}: sustained without a steady-state drop in all {repeats} '
+                     'repetitions (this rate and every lower one): '
+                     + (f'rate {best:g} ({10 * best:.0f} fps)' if best else 'none'))
     return '\n'.join(lines)
 
 
@@ -91,29 +235,49 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--bag', default='bags/kitti_2011_09_26_drive_0052')
     parser.add_argument('--out', default='out')
-    parser.add_argument('--rates', default='1,2,3,4,5,6,8',
-                        help='comma-separated replay rates, tried in order until frames drop')
+    parser.add_argument('--rates', default='1,2,3,4',
+                        help='comma-separated replay rates, tried in order until one drops '
+                             'frames in steady state')
+    parser.add_argument('--repeats', type=int, default=3, help='repetitions per configuration')
+    parser.add_argument('--configs', default='default,threads2,fp32-640',
+                        help=f'comma-separated configurations: {", ".join(CONFIGS)}')
+    parser.add_argument('--kitti', default=str(Path(__file__).resolve().parents[4] / 'shared' /
+                                               'kitti'),
+                        help='KITTI folder for the detector core timing (skipped if absent)')
     args = parser.parse_args(argv)
     bag, out_dir = Path(args.bag), Path(args.out) / 'bench'
     if not (bag / 'metadata.yaml').is_file():
         print(f'safedrive-bench: {bag}: not a rosbag2 folder (no metadata.yaml)',
               file=sys.stderr)
         return 2
+    names = args.configs.split(',')
+    unknown = [n for n in names if n not in CONFIGS]
+    if unknown:
+        print(f'safedrive-bench: unknown configuration {unknown}; known: {list(CONFIGS)}',
+              file=sys.stderr)
+        return 2
+    rates = [float(r) for r in args.rates.split(',')]
     source_stamps = source_image_stamps(bag)
-    runs = []
+    frames = load_frames(args.kitti) if (Path(args.kitti) / KITTI_FRAMES).is_dir() else []
+    results = {n: {'core': [], 'rounds': [], 'memory': {}} for n in names}
     try:
-        with GraphSession(out_dir) as session:
-            session.wait_until_connected()
-            for rate in [float(r) for r in args.rates.split(',')]:
-                runs.append(run_at_rate(session, bag, rate, out_dir, source_stamps))
-                session.say(f"rate {rate:g}: {runs[-1]['summary']['dropped_frames']} dropped")
-                if runs[-1]['summary']['dropped_frames'] and rate > 1:
-                    break
-            memory = {n: peak_memory_mb(session.node_pids()[n]) for n in NODES}
+        for repeat in range(args.repeats):
+            for name in names:
+                if frames:
+                    results[name]['core'].append(time_core(CONFIGS[name], frames))
+                runs, memory = graph_round(name, bag, rates, out_dir, source_stamps)
+                results[name]['rounds'].append(runs)
+                results[name]['memory'] = memory
+                print(f'[bench] {name} repetition {repeat + 1}: ' + ', '.join(
+                    f"rate {r['rate']:g} {r['steady_drops']}({r['startup_drops']})"
+                    for r in runs), flush=True)
     except GraphError as error:
         print(f'safedrive-bench: {error}', file=sys.stderr)
         return 1
-    table = format_table(runs, memory, len(source_stamps))
+    for result in results.values():
+        if not result['core']:
+            result['core'] = [(float('nan'), float('nan'))]
+    table = format_tables(results, rates, len(source_stamps), args.repeats)
     print(table)
     (Path(args.out) / 'bench.txt').write_text(table + '\n')
     print(f"\nwritten to {Path(args.out) / 'bench.txt'}")

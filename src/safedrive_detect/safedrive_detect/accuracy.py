@@ -193,13 +193,18 @@ def lidar_range_m(box, projected):
 
 
 def parse_config(spec, base):
-    """'832x256', '640x192+band128', '640x192+band128x640', ':int8'/':fp32' -> config."""
+    """'832x256', '640x192+band128', '640x192+band128x640@0.5', ':int8'/':fp32' -> config.
+
+    band ROWSxCOLUMNS@CENTRE: band_height_px, band_width_px, band_centre_fraction.
+    """
     text, _, precision = spec.partition(':')
     size, _, band = text.partition('+band')
     width, height = (int(v) for v in size.lower().split('x'))
+    band, _, centre = band.partition('@')
     band_height, _, band_width = band.partition('x')
     return replace(base, input_width=width, input_height=height,
                    band_height_px=int(band_height or 0), band_width_px=int(band_width or 0),
+                   band_centre_fraction=float(centre or base.band_centre_fraction),
                    precision=precision or base.precision)
 
 
@@ -308,7 +313,7 @@ def main(argv=None):
                                      description=__doc__.splitlines()[0])
     parser.add_argument('--kitti', default=str(KITTI_DIR))
     parser.add_argument('--configs', default='640x192,832x256,1248x384,640x192+band128',
-                        help='comma-separated WxH[+bandROWS][:int8|:fp32]')
+                        help='comma-separated WxH[+bandROWS[xCOLUMNS][@CENTRE]][:int8|:fp32]')
     parser.add_argument('--precision', default='int8', choices=('int8', 'fp32'))
     parser.add_argument('--threads', type=int, default=1)
     parser.add_argument('--lidar-step', type=int, default=3,

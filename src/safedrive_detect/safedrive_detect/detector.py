@@ -32,25 +32,33 @@ class DetectorConfig:
     model_path: str = ''        # ONNX from safedrive-darknet2onnx; '' = bundled YOLOv4-tiny
     names_path: str = ''        # one label per line; '' = the bundled coco.names
     class_map_path: str = ''    # '' = 1:1 for KITTI labels, else class_maps/coco_to_kitti.yaml
-    input_width: int = 640      # network input [px], multiple of 32
+    # Network input [px], multiples of 32; KITTI's 1242x375 letterboxes into 640x192.
+    # 832x256 costs 1.6x and was not better where it counts on drive 0052 (the lead car's
+    # bottom 10 px high at 5 m); the band pass below adds the far objects (README).
+    input_width: int = 640
     input_height: int = 192
     score_threshold: float = 0.25   # objectness * class probability
     nms_threshold: float = 0.45     # IoU above which the weaker box of a class is dropped
     # IoU above which the weaker of two boxes of *different* classes is dropped (YOLO often
     # calls one bus both "bus" and "train"); 1.0 keeps both.
     cross_class_nms_threshold: float = 0.7
-    threads: int = 2                # onnxruntime intra-op threads
+    # onnxruntime intra-op threads. One: a second thread saves wall time but costs CPU the
+    # graph's other processes need on a 2-core machine (see the README's bench table).
+    threads: int = 1
     use_cuda: bool = True           # use the CUDA provider when onnxruntime offers it
     # Bundled model only (model_path ''): 'int8' = statically quantized (built into the
     # cache, calibrated at this input size), 'fp32' = as converted.
-    precision: str = 'fp32'
+    precision: str = 'int8'
     # Second pass over the horizon band at native resolution: its height in image rows
     # (multiple of 32; 0 = off) and its centre row as a fraction of the image height.
-    band_height_px: int = 0
+    # 64 rows around KITTI's horizon (principal row 173-181 of 375) hold road contacts
+    # beyond about 32 m at level pitch; cars beyond 50 m are under 25 px tall there.
+    band_height_px: int = 64
     band_centre_fraction: float = 0.48
     # Its width in image columns (multiple of 32; 0 = the whole width), centred on the
-    # column band_centre_x_fraction of the width: far objects sit near the vanishing point.
-    band_width_px: int = 0
+    # column band_centre_x_fraction of the width: far objects sit near the vanishing point
+    # (640 columns: +-22 m lateral at 50 m with KITTI's 721 px focal length).
+    band_width_px: int = 640
     band_centre_x_fraction: float = 0.5
 
 
@@ -246,13 +254,20 @@ class Detector:
             cut |= boxes[:, 0] <= left + edge
         if left + columns < width:
             cut |= boxes[:, 2] >= left + columns - edge
+        # Objects taller than half the band are near ones the whole-frame pass sees well;
+        # a band box that tall is most often the part of one that the band holds.
+        cut |= boxes[:, 3] - boxes[:, 1] > rows / 2
         return boxes[~cut], scores[~cut], class_ids[~cut]
 
     def postprocess(self, raw_outputs, geometry, image_size):
         return self.select(*self.candidates(raw_outputs, geometry, image_size))
 
     def select(self, boxes, scores, class_ids):
-        """Class-aware NMS, cross-class NMS and the rider merge of the candidates."""
+        """Class-aware NMS, cross-class NMS and the rider merge of the candidates.
+
+        Both passes' boxes compete by score alone: preferring the band's native-resolution
+        boxes let partial boxes of near objects win (measured: worse bottoms at 0-20 m).
+        """
         config = self.config
         labels = [self.names[i] for i in class_ids]
         # Vehicles waiting for a rider get their own NMS group (they are no KITTI class).

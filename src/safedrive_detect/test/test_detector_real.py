@@ -16,7 +16,7 @@ def _rgb(path):
 
 @pytest.fixture(scope='module')
 def kitti_detector():
-    return Detector(DetectorConfig())  # the defaults: 640x192 for KITTI's 1242x375
+    return Detector(DetectorConfig())  # the defaults: INT8 at 640x192 (+ band) for KITTI's 1242x375
 
 
 def test_bus_photo_has_a_bus_and_pedestrians():
@@ -38,8 +38,8 @@ def test_bus_photo_has_a_bus_and_pedestrians():
 
 def test_kitti_object_frames_recall_and_precision(kitti_detector, kitti_dir):
     totals, frames = evaluate(kitti_detector, kitti_dir / 'object' / 'training')
-    print('\n' + format_table(totals, frames, 'YOLOv4-tiny (COCO) at 640x192, score >= 0.25'))
-    # The 8 frames hold 7 countable cars and 2 pedestrians; the tiny model at 640x192
+    print('\n' + format_table(totals, frames, 'YOLOv4-tiny (COCO), defaults, score >= 0.25'))
+    # The 8 frames hold 7 countable cars and 2 pedestrians; the tiny model at 640x192 fp32
     # finds 5 of the cars (the other two are 30 and 33 px tall) and both pedestrians.
     assert totals['Car'].true_positives + totals['Car'].false_negatives == 7
     assert totals['Car'].recall >= 4 / 7

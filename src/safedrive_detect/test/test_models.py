@@ -32,7 +32,7 @@ def test_cache_is_filled_once_and_rebuilt_when_stale(tmp_path):
     _ensure(cache)
     assert model_path.stat().st_size > 20_000_000      # corrupt: rebuilt
     # fp32 and the INT8 model of the default input size; no partial files left.
-    int8 = cache / 'yolov4-tiny-int8-640x192.onnx'
+    int8 = cache / 'yolov4-tiny-int8-640x192.onnx'    # the default input size
     assert paths['int8_model_paths'] == {'640x192': str(int8)}
     assert sorted(p.name for p in cache.iterdir()) == [int8.name, 'yolov4-tiny.onnx']
 

@@ -53,7 +53,8 @@ def test_default_int8_model_keeps_fp32_detections_on_an_unseen_drive(
 
 
 def test_heads_stay_float_and_the_rest_is_int8():
-    int8_path, _ = default_model_paths('int8', (640, 192))
+    config = DetectorConfig()
+    int8_path, _ = default_model_paths('int8', (config.input_width, config.input_height))
     model = onnx.load(str(int8_path))
     heads = head_convolutions(model)
     assert len(heads) == 2          # YOLOv4-tiny: two [yolo] layers
