@@ -37,6 +37,7 @@ danger:
     acceleration_limit_mps2: 10.0
     ego_width_m: 1.82
     unknown_class_width_m: 1.8
+    min_closing_speed_mps: 1.0
     standstill_speed_mps: 0.5
     close_pass_clearance_m: 1.5
     max_velocity_std_mps: 5.0
@@ -45,6 +46,7 @@ danger:
     crossing_min_lateral_speed_mps: 0.5
     crossing_significance_sigma: 3.0
     crossing_min_track_age_frames: 10
+    crossing_persistence_frames: 3
     proximity_max_danger: 6.0
     min_on_time_s: 0.5
     hysteresis_danger: 0.5

@@ -132,6 +132,10 @@ class DangerConfig:
                   '(safedrive_common.scenarios.HALF_WIDTH_M)'})
     unknown_class_width_m: float = _param(
         1.8, 'default: width of a class not in the width table [m]', 'a car')
+    min_closing_speed_mps: float = _param(
+        1.0, 'default: levels 2, 3 and EBA need a predicted impact speed (at their '
+        'confidence, at most the ego speed) of at least this [m/s]; slower: level 1 at most',
+        'this project: 3.6 km/h, a parking bump')
     standstill_speed_mps: float = _param(
         0.5, 'default: at or below this ego speed [m/s] nothing is above level 1 (no EBA): '
         'a standing car has nothing left to brake', 'this project (odometry noise at a '
@@ -165,6 +169,10 @@ class DangerConfig:
         10, 'default: the intersection criterion needs a track at least this many frames '
         'old (its lateral velocity must rest on more than the first few detections)',
         'this project: 1 s at 10 Hz; KITTI 0052 replay (README)')
+    crossing_persistence_frames: int = _param(
+        3, 'default: a lateral speed predicts a crossing only after it was significant in '
+        'this many consecutive frames (one test per frame: chance 3-sigma hits)',
+        'this project: scenario suite (a passed cyclist read as crossing in 1 of 20 runs)')
     proximity_max_danger: float = _param(
         6.0, 'default: highest D from distance alone (below level 1 minus the hysteresis: '
         'being near is no haptic warning unless a collision is predicted)', 'this project')
@@ -230,6 +238,9 @@ class DangerConfig:
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f'parameter class_width_m.{name}={value!r}: expected > 0')
         require(self.max_velocity_std_mps > 0.0, 'max_velocity_std_mps', '> 0')
+        require(isinstance(self.crossing_persistence_frames, int)
+                and self.crossing_persistence_frames >= 1, 'crossing_persistence_frames',
+                'an integer >= 1')
         require(isinstance(self.crossing_min_track_age_frames, int)
                 and self.crossing_min_track_age_frames >= 0, 'crossing_min_track_age_frames',
                 'an integer >= 0')

@@ -37,12 +37,14 @@ class DangerEvaluator:
             config.acceleration_window_s, config.acceleration_noise_floor_mps2,
             config.acceleration_limit_mps2)
         self._range_fit = RangeFit(config.range_fit_window_s)
+        self._crossing_frames = {}     # track id -> [frames with a significant lateral speed]
         self._hysteresis = LevelHysteresis(config.min_on_time_s, config.hysteresis_danger)
         self._last_stamp_s = None
 
     def reset(self):
         self._acceleration.reset()
         self._range_fit.reset()
+        self._crossing_frames.clear()
         self._hysteresis.reset()
         self._last_stamp_s = None
 
@@ -62,8 +64,11 @@ class DangerEvaluator:
                           for obj in objects})
             fits = self._range_fit.update(
                 stamp_s, {obj.track_id: fcw.range_sample(obj) for obj in objects})
+            self._crossing_frames = {obj.track_id: self._crossing_frames.get(obj.track_id, [0])
+                                     for obj in objects}
             results = [fcw.evaluate_object(obj, ego_speed, accelerations[obj.track_id],
-                                           self.config, fits[obj.track_id])
+                                           self.config, fits[obj.track_id],
+                                           self._crossing_frames[obj.track_id])
                        for obj in objects]
             skipped = [] if ego_valid else list(fcw.SKIPPED_WITHOUT_EGO_SPEED)
         frame = FrameDanger(objects=results, ego_speed_valid=ego_valid,

@@ -206,38 +206,68 @@ def lateral_speed_used(obj, config, speed, std):
     return speed
 
 
-def kinematics(obj, accel, config, fit=None):
+def combine(tracked, fitted, union=True, consistency_sigma=2.0):
+    """One (value, sigma) of two estimates of the same quantity.
+
+    The one with the smaller sigma, when the two agree within consistency_sigma of their
+    combined sigma. Otherwise both can't be right: for a position (`union`) their union,
+    the middle with half the spread plus the larger sigma (on the suite: a track's lateral
+    position 0.9 m off at 0.1 m sigma near the camera's near limit); for a rate the
+    tracker's (a short fit on heavy-tailed ranges far away can be wild).
+    """
+    (a, sa), (b, sb) = tracked, fitted
+    if not (math.isfinite(b) and math.isfinite(sb)):
+        return tracked
+    if abs(a - b) <= consistency_sigma * math.hypot(sa, sb):
+        return tracked if sa <= sb else fitted
+    return (0.5 * (a + b), 0.5 * abs(a - b) + max(sa, sb)) if union else tracked
+
+
+def kinematics(obj, accel, config, fit=None, crossing_frames=None):
     """Kinematics of one object.
 
-    `accel`: (closing acceleration, std) from the tracked velocity; `fit`: (closing, std,
-    acceleration, std) from the track's own range measurements (history.RangeFit) or
-    None. Of each pair of estimates the one with the smaller sigma is used.
+    `accel`: (closing acceleration, std) from the tracked velocity; `fit`: a
+    history.RangeFitResult of the track's own range measurements, or None. Each quantity
+    comes from whichever of the two is more precise, or their union when they disagree.
+    `crossing_frames`: a one-element list with the number of consecutive earlier frames
+    in which this track's lateral speed was significant (updated here); the speed is used
+    only from `crossing_persistence_frames` on. None: no persistence required.
     """
+    gap = (obj.longitudinal_m, obj.longitudinal_std_m)
     closing = (-obj.velocity_longitudinal_mps, obj.velocity_longitudinal_std_mps)
-    lateral_speed = (obj.velocity_lateral_mps, obj.velocity_lateral_std_mps)
-    if fit is not None:
-        if fit.closing_std_mps < closing[1]:
-            closing = fit.closing_mps, fit.closing_std_mps
-        if fit.accel_std_mps2 < accel[1]:
-            accel = fit.accel_mps2, fit.accel_std_mps2
-        if fit.lateral_speed_std_mps < lateral_speed[1]:
-            lateral_speed = fit.lateral_speed_mps, fit.lateral_speed_std_mps
-    lateral = obj.lateral_m
+    lateral = (obj.lateral_m, obj.lateral_std_m)
     if not obj.measured and math.isfinite(obj.measured_lateral_m) \
-            and abs(obj.measured_lateral_m) > abs(lateral):
+            and abs(obj.measured_lateral_m) > abs(lateral[0]):
         # A coasting track is in the path only if both its extrapolation and its last
         # measurement put it there (on KITTI 0052 a truck beside the path coasted 7 frames
         # into it; in the suite a single 3-sigma lateral outlier did the opposite).
-        lateral = obj.measured_lateral_m
+        lateral = obj.measured_lateral_m, lateral[1]
+    lateral_speed = (obj.velocity_lateral_mps, obj.velocity_lateral_std_mps)
+    if fit is not None:
+        gap = combine(gap, (fit.gap_m, fit.gap_std_m))
+        closing = combine(closing, (fit.closing_mps, fit.closing_std_mps), union=False)
+        if math.isfinite(accel[1]):      # not on a track too young for the tracked one
+            limit = config.acceleration_limit_mps2
+            accel = combine(accel, (max(min(fit.accel_mps2, limit), -limit),
+                                    fit.accel_std_mps2), union=False)
+        lateral = combine(lateral, (fit.lateral_m, fit.lateral_std_m))
+        lateral_speed = combine(lateral_speed, (fit.lateral_speed_mps,
+                                                fit.lateral_speed_std_mps), union=False)
     width = obj.width_m if math.isfinite(obj.width_m) else config.class_width_of(obj.class_name)
+    speed = lateral_speed_used(obj, config, *lateral_speed)
+    if crossing_frames is not None:
+        # One test per frame: a 3-sigma lateral speed turns up by chance in about one
+        # frame in 700, a run of frames far more rarely (a passed cyclist on the suite).
+        crossing_frames[0] = crossing_frames[0] + 1 if speed != 0.0 else 0
+        if crossing_frames[0] < config.crossing_persistence_frames:
+            speed = 0.0
     return Kinematics(
-        gap_m=obj.longitudinal_m, gap_std_m=obj.longitudinal_std_m,
-        closing_mps=closing[0], closing_std_mps=closing[1],
-        accel_mps2=accel[0], accel_std_mps2=accel[1], lateral_m=lateral,
-        lateral_std_m=obj.lateral_std_m,
-        lateral_speed_mps=lateral_speed_used(obj, config, *lateral_speed),
+        gap_m=gap[0], gap_std_m=gap[1], closing_mps=closing[0], closing_std_mps=closing[1],
+        accel_mps2=accel[0], accel_std_mps2=accel[1], lateral_m=lateral[0],
+        lateral_std_m=lateral[1],
+        lateral_speed_mps=speed,
         lateral_speed_std_mps=lateral_speed[1],
-        lateral_covariance=obj.lateral_velocity_covariance,
+        lateral_covariance=obj.lateral_velocity_covariance if fit is None else 0.0,
         corridor_half_width_m=0.5 * (config.ego_width_m + width))
 
 
@@ -277,9 +307,22 @@ def level_score(kin, level, ego_speed_mps, vulnerability, config):
     gap = kin.gap_m + k * kin.gap_std_m
     closing = significant_closing(kin, k, config)
     accel = significant_accel(kin, k, config)
+    if level > 0 and ego_speed_mps is not None:
+        # Levels 2, 3 and EBA ask for braking, and braking removes at most the ego's own
+        # speed: an object closing faster comes towards the ego by itself (on the suite's
+        # creeping queue, two size-cue ranges 2 sigma short in a row read as a car backing
+        # at 2-8 m/s). At a standstill this leaves level 1 only.
+        closing = min(closing, ego_speed_mps)
+        if closing >= ego_speed_mps:
+            accel = 0.0
     tti = time_to_impact_s(gap, closing, accel, ego_speed_mps)
     if not math.isfinite(tti) or not in_path_at_arrival(kin, tti, level, k, config):
         return 0.0
+    impact_speed = closing + accel * tti
+    if level > 0 and ego_speed_mps is not None:
+        impact_speed = min(impact_speed, ego_speed_mps)
+    if level > 0 and impact_speed < config.min_closing_speed_mps:
+        return 0.0      # an impact this slow is a bump: level 1 at most
     score = max(time_score(tti / vulnerability, config),
                 deceleration_score(gap, closing, accel, ego_speed_mps, config))
     return min(score, LEVEL_TOPS[level])
@@ -307,7 +350,7 @@ def close_pass_score(obj, kin, tti_s, config):
     return LEVEL_1_DANGER if clearance < config.close_pass_clearance_m else 0.0
 
 
-def evaluate_object(obj, ego_speed_mps, accel, config, fit=None):
+def evaluate_object(obj, ego_speed_mps, accel, config, fit=None, crossing_frames=None):
     """ObjectDanger of one object under the default profile.
 
     `ego_speed_mps`: the ego speed (>= 0), or None when not known. `accel`: (closing
@@ -318,7 +361,7 @@ def evaluate_object(obj, ego_speed_mps, accel, config, fit=None):
         zone = ZONE_IGNORED      # alongside or behind the bumper: no forward collision
     if zone == ZONE_IGNORED or (not obj.confirmed and not config.use_tentative_tracks):
         return _result(obj, zone, CRITERION_NONE, 0.0, None, math.inf)
-    kin = kinematics(obj, accel, config, fit)
+    kin = kinematics(obj, accel, config, fit, crossing_frames)
     k1 = config.level_confidence_sigma[0]
     tti = time_to_impact_s(kin.gap_m, significant_closing(kin, k1, config),
                            significant_accel(kin, k1, config), ego_speed_mps)

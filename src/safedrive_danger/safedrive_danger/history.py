@@ -130,23 +130,33 @@ class RangeFit:
         (q, q_cov), (p, p_cov) = quad, line
         accel, accel_std = -2.0 * q[2], 2.0 * math.sqrt(q_cov[2, 2])
         if abs(accel) > self.model_sigma * accel_std:
-            closing, closing_std = -q[1], math.sqrt(q_cov[1, 1])
+            (c0, c1), cov = q[:2], q_cov
         else:
-            closing, closing_std = -p[1], math.sqrt(p_cov[1, 1])
+            (c0, c1), cov = p, p_cov
+        lateral_m, lateral_std = math.nan, math.inf
         lateral_speed, lateral_speed_std = math.nan, math.inf
         if lateral is not None:
+            lateral_m, lateral_std = lateral[0][0], math.sqrt(lateral[1][0, 0])
             lateral_speed, lateral_speed_std = lateral[0][1], math.sqrt(lateral[1][1, 1])
-        return RangeFitResult(float(closing), float(closing_std), float(accel),
-                              float(accel_std), float(lateral_speed), float(lateral_speed_std))
+        return RangeFitResult(
+            float(c0), float(math.sqrt(cov[0, 0])), float(-c1), float(math.sqrt(cov[1, 1])),
+            float(accel), float(accel_std), float(lateral_m), float(lateral_std),
+            float(lateral_speed), float(lateral_speed_std))
 
 
 @dataclass
 class RangeFitResult:
+    """The fit's values now (t = 0) and their 1-sigma."""
+
+    gap_m: float
+    gap_std_m: float
     closing_mps: float
     closing_std_mps: float
     accel_mps2: float             # closing acceleration (positive: closing faster)
     accel_std_mps2: float
-    lateral_speed_mps: float      # nan when the lateral positions had no sigma
+    lateral_m: float              # nan when the lateral positions had no sigma
+    lateral_std_m: float
+    lateral_speed_mps: float
     lateral_speed_std_mps: float
 
 

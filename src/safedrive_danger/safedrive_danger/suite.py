@@ -66,8 +66,8 @@ def default_noise():
 # (sigma = max(hypot(k d^2, f d), min): 0.5 (whole near objects), 1.2, 2.2, 3.4, 5.0 m at
 # 5-45 m; lateral 0.70 m, the all-object figure: 0.43 m, the one near the path, split
 # tracks of crossing cyclists), as a deployment configures it for its ranging. Once the
-# tracker takes each measurement's own sigma (issue 12 item 5, issue 16) these only matter where the
-# measurement has none. Fields the tracker does not have are skipped.
+# tracker takes each measurement's own sigma (issue 12 item 5, issue 16) these only matter
+# where the measurement has none. Fields the tracker does not have are skipped.
 MATCHED_TRACKER_NOISE = {'longitudinal_std_per_m2': 0.0018,
                          'longitudinal_std_fraction': 0.075,
                          'longitudinal_std_min_m': 0.5,

@@ -218,3 +218,48 @@ def test_track_covariance_is_used_and_all_zero_means_unknown():
     assert known.velocity_longitudinal_std_mps == pytest.approx(0.6)
     assert known.velocity_lateral_std_mps == pytest.approx(0.2)      # the larger std field
     assert known.lateral_velocity_covariance == pytest.approx(0.02)
+
+
+def test_two_estimates_combine_by_precision_or_union():
+    from safedrive_danger.fcw import combine
+    assert combine((10.0, 0.5), (10.4, 0.2)) == (10.4, 0.2)       # agree: the sharper
+    assert combine((10.0, 0.2), (10.4, 0.5)) == (10.0, 0.2)
+    middle, sigma = combine((0.3, 0.5), (3.6, 0.8))               # 3.3 m apart: union
+    assert middle == pytest.approx(1.95) and sigma == pytest.approx(1.65 + 0.8)
+    assert combine((1.0, 0.1), (math.nan, math.inf)) == (1.0, 0.1)
+    assert combine((0.0, 4.0), (64.0, 10.0), union=False) == (0.0, 4.0)   # a wild rate
+
+
+def test_range_fit_gives_closing_speed_and_braking_with_honest_sigma():
+    from safedrive_danger.history import RangeFit
+    rng = np.random.default_rng(3)
+    steady, braking = RangeFit(1.5), RangeFit(1.5)
+    for i in range(16):
+        t = 0.1 * i
+        noise = rng.normal(0.0, 0.5, 2)
+        a = steady.update(t, {1: (30.0 - 8.0 * t + noise[0], 0.5, 0.0, 0.3)})[1]
+        b = braking.update(t, {1: (30.0 - 3.0 * t * t + noise[1], 0.5, 0.0, 0.3)})[1]
+    assert a.closing_mps == pytest.approx(8.0, abs=3 * a.closing_std_mps)
+    assert 0.2 < a.closing_std_mps < 0.5             # 0.5 m over 1.5 s: about 0.3 m/s
+    assert a.accel_std_mps2 > 1.0                     # a quadratic term is not visible
+    assert b.accel_mps2 == pytest.approx(6.0, abs=3 * b.accel_std_mps2)
+    assert b.closing_mps == pytest.approx(6.0 * 1.5, abs=3 * b.closing_std_mps)
+    assert a.lateral_m == pytest.approx(0.0, abs=0.3) and a.lateral_std_m < 0.3
+
+
+def test_crossing_needs_a_lateral_speed_in_consecutive_frames():
+    walker = obj(25.0, 10.0, lateral=-3.0, cls='Pedestrian', closing_std=0.2, lateral_std=0.15,
+                 velocity_lateral_mps=1.4, velocity_lateral_std_mps=0.1)
+    evaluator = DangerEvaluator(CONFIG)
+    criteria = [evaluator.evaluate(0.1 * i, 10.0, [walker]).objects[0].criterion
+                for i in range(CONFIG.crossing_persistence_frames)]
+    assert criteria[:-1] == [CRITERION_DISTANCE] * (CONFIG.crossing_persistence_frames - 1)
+    assert criteria[-1] == CRITERION_INTERSECTION
+
+
+def test_a_bump_in_a_queue_is_level_1_at_most():
+    # Ego creeping at 0.8 m/s, car 1 m ahead standing: impact at 0.8 m/s (< 1 m/s).
+    bump = evaluate(obj(1.0, 0.8, closing_std=0.1, gap_std=0.1), 0.8)
+    assert bump.haptic_level == LEVEL_1
+    # At 2 m/s the same gap is a real warning.
+    assert evaluate(obj(1.0, 2.0, closing_std=0.1, gap_std=0.1), 2.0).haptic_level >= 2

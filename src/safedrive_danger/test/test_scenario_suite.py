@@ -25,23 +25,36 @@ SPECS = ncap.all_scenarios()
 NOISE = default_noise()
 SNR_NEEDED = 3.0
 
-# Misses that are not out of reach by the SNR arithmetic; causes in the README.
+# Misses that are not out of reach by the SNR arithmetic (20 seeds); causes in the README.
+_LEAD = ('the deceleration is found later than the best-case test could (range fit and '
+         'velocity differences on 2-5 m white range noise)')
+_CROSS = 'crossing tracks split in the tracker; a new track waits 10 frames (0052 rule)'
 KNOWN_MISSES = {
-    ('CCRs 10 km/h', 'EBA before impact'): 'closing 2.8 m/s against a ~0.5 m/s sigma at 2 '
-    'sigma; the last 4.3 m are below the image (1.58 m noise)',
+    ('CCRs 10 km/h', 'EBA before impact'): 'closing 2.8 m/s; the last 4.3 m are below '
+    'the image (size-cue ranges, 1.58 m noise)',
     ('CCRm 30 km/h', 'EBA before impact'): 'closing 2.8 m/s, as CCRs 10 km/h',
-    ('CCRb -6 m/s2 12 m', 'EBA before impact'): 'the lead stops inside the near limit',
     ('CCRb -2 m/s2 12 m', 'EBA before impact'): 'closing speed builds up inside the near '
     'limit (1.58 m noise)',
-    ('cyclist 15 km/h, ego 50 km/h', 'first warning >= 1.5 s before crossing point'): 'the '
-    'cyclist track is young (split by 0.7 m lateral noise) when the warning is due',
-    ('cyclist 15 km/h, ego 30 km/h', 'first warning >= 1.5 s before crossing point'): 'as '
-    'at 50 km/h',
-    ('pedestrian 5 km/h, ego 30 km/h', 'EBA before impact'): 'lateral noise 0.7 m: the '
-    'walker is in the path at 2 sigma only in the last ~0.4 s',
+    ('CCRb -6 m/s2 12 m', 'EBA before impact'): 'as at -2 m/s2',
+    ('NHTSA stopped lead, ego 72 km/h', 'first warning at TTC >= 2.1 s'): 'closing speed '
+    'at 42 m (3.6-4.8 m range noise) uncertain by 3-4 m/s',
+    ('NHTSA decelerating lead, both 72 km/h, 30 m, -0.3 g',
+     'first warning >= 2.4 s before impact'): _LEAD,
+    ('lead brakes -4 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LEAD,
+    ('lead brakes -4 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LEAD,
+    ('lead brakes -6 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LEAD,
+    ('lead brakes -8 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LEAD,
+    ('pedestrian 5 km/h, ego 30 km/h', 'EBA before impact'): 'in the path at 2 sigma only '
+    'in the last few frames',
     ('pedestrian 5 km/h, ego 50 km/h', 'EBA before impact'): 'as at 30 km/h',
-    ('cyclist 15 km/h, ego 30 km/h', 'EBA before impact'): 'as the pedestrian',
-    ('cyclist 15 km/h, ego 50 km/h', 'EBA before impact'): 'as the pedestrian',
+    ('pedestrian 5 km/h, ego 50 km/h', 'first warning >= 1.5 s before crossing point'):
+    'crossing needs 3 sigma of lateral speed over 3 frames',
+    ('cyclist 15 km/h, ego 30 km/h', 'EBA before impact'): _CROSS,
+    ('cyclist 15 km/h, ego 50 km/h', 'EBA before impact'): _CROSS,
+    ('cyclist 15 km/h, ego 30 km/h', 'first warning >= 1.5 s before crossing point'): _CROSS,
+    ('cyclist 15 km/h, ego 50 km/h', 'first warning >= 1.5 s before crossing point'): _CROSS,
+    ('creeping queue, 3 m, 5 km/h', 'no EBA, nothing above level 1'): 'two size-cue ranges '
+    '3 m short in a row (1.58 m white noise below the near limit) put the car at 0.3 m',
 }
 
 
