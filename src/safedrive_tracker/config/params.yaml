@@ -15,7 +15,7 @@ tracker:
     euclidean_lateral_gate_m: 1.0
     confirmation_updates: 2
     confirmation_time_s: 0.05
-    max_coast_s: 0.8
+    max_coast_s: 0.6
     tentative_max_coast_s: 0.15
     max_range_m: 80.0
     gate_chi2: 13.82

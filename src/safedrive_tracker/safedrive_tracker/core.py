@@ -63,8 +63,10 @@ class TrackerConfig:
     confirmation_updates: int = 2
     confirmation_time_s: float = 0.05
     # Deleted when not updated for longer than this: confirmed (outlives a 5-frame
-    # occlusion plus a miss at 10 Hz) / tentative (survives one missed 10 Hz frame).
-    max_coast_s: float = 0.8
+    # occlusion plus one miss at 10 Hz; 0.6 beat 0.8 on the even KITTI tracking sequences:
+    # fewer tracks coasting on after their object was fully occluded) / tentative
+    # (survives one missed 10 Hz frame).
+    max_coast_s: float = 0.6
     tentative_max_coast_s: float = 0.15
     # Tracks predicted beyond this longitudinal distance are deleted: ranging marks
     # objects there BEYOND_MAX_RANGE, so no update can come (= ranging's max_range_m).

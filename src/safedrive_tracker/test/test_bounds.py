@@ -129,3 +129,24 @@ def test_change_of_visible_face_keeps_the_track_and_its_velocity():
     assert len(ids) == 1
     assert track.velocity_longitudinal_mps == pytest.approx(-10.0, abs=0.5)
     assert track.velocity_lateral_mps == pytest.approx(0.0, abs=0.5)
+
+
+def test_queue_of_cars_5_m_apart_at_40_m_keeps_its_identities():
+    # Two cars in the ego lane 40 and 45 m ahead, closing at 3 m/s, ranged with 1.5 m
+    # longitudinal sigma (ranging's at 40 m with the height cue) as ranging reports it.
+    # Single detections may cross; each track's filtered position must stay on its car.
+    rng = np.random.default_rng(4)
+    tracker = make_tracker()
+    owner, swaps = {}, 0
+    for frame in range(60):
+        t = 0.1 * frame
+        truth = np.array([40.0, 45.0]) - 3.0 * t
+        detections = [Measurement('Car', x + rng.normal(0, 1.5), rng.normal(0, 0.2),
+                                  longitudinal_std_m=1.5, lateral_std_m=0.2) for x in truth]
+        for track in tracker.update(t, detections[::-1] if frame % 3 else detections):
+            if track.state == STATE_CONFIRMED and frame >= 5:
+                car_index = int(np.argmin(np.abs(truth - track.longitudinal_m)))
+                swaps += owner.setdefault(track.id, car_index) != car_index
+                owner[track.id] = car_index
+    assert sorted(owner.values()) == [0, 1]
+    assert swaps == 0
