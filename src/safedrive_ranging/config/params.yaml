@@ -6,6 +6,7 @@ ranging:
     camera_lateral_offset_m: 0.0   # the camera (KITTI cam 2) on the centre line
     camera_pitch_rad: 0.0          # KITTI cameras are mounted level with the ground plane
     camera_roll_rad: 0.0
+    box_bottom: near_face          # visible: boxes end at the wheels (detector at 832x256)
     max_range_m: 80.0
     cut_off_margin_px: 12.0        # detector boxes stop 3-10 px above the image bottom
     side_margin_px: 2.0

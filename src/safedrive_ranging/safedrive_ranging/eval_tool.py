@@ -223,6 +223,11 @@ def run(args):
     values = load_params_file(args.params)
     if args.method:
         values = {**values, 'method': args.method}
+    # Label boxes are the projections of 3D boxes (tracking labels: within 1 px): their
+    # bottom is the near face's road line. Detector boxes: as the params file says.
+    labels = args.kitti_tracking or (args.boxes == 'labels' and not args.raw_drive)
+    if args.box_bottom or labels:
+        values = {**values, 'box_bottom': args.box_bottom or 'near_face'}
     if args.kitti_tracking:
         return run_tracking(args, values)
     if args.raw_drive:
@@ -310,6 +315,9 @@ def parse_args(argv=None):
     parser.add_argument('--csv', help='--kitti-tracking: one row per labelled object')
     parser.add_argument('--image-size', type=input_size, metavar='WxH',
                         help='--kitti-tracking: image size (default: from the calibration)')
+    parser.add_argument('--box-bottom', choices=('visible', 'near_face'),
+                        help='override what box bottoms are (default: near_face for label '
+                        "boxes, the params file's for detector boxes)")
     parser.add_argument('--no-pitch', action='store_true',
                         help='calibrated pitch instead of the per-frame estimate')
     parser.add_argument('--cache', default=None,

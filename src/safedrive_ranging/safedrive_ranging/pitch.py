@@ -129,7 +129,8 @@ class HorizonEstimator:
             & np.isfinite(result.road_depth_m)
         if not usable.any():
             return delta, var
-        x1, y1, x2, y2 = boxes[usable].T
+        x1, y1, x2, _ = boxes[usable].T
+        y2 = result.contact_row_px[usable]
         bottom = np.column_stack([(x1 + x2) / 2, y2])
         per_row = np.abs(np.log(camera.road_depth(bottom + [0.0, 1.0]))
                          - np.log(result.road_depth_m[usable]))

@@ -33,6 +33,10 @@ class ClassPrior:
     width_slope_m: float = 0.0       # effective width grows by this per unit tan(bearing)
     width_std_slope_m: float = 0.0
     length_m: float = 4.0            # 3D length (KITTI label means, even sequences)
+    # How far the lowest visible point (wheels' contact) lies behind the near face, for
+    # boxes that end there (detectors): a car's overhang, about (length - wheelbase) / 2
+    # (3.9 m cars on a 2.6 m wheelbase: 0.65 m) plus the tyre's own radius to its contact.
+    overhang_m: float = 0.0
 
     def width_at(self, tan_bearing):
         return self.width_m + self.width_slope_m * tan_bearing
@@ -48,18 +52,18 @@ class ClassPrior:
 # long; a person's width 0.45 m at the shoulders plus the stride; a bicycle 1.7 m long, so
 # a cyclist's width swings with its heading; trams as published for KITTI.
 CLASS_PRIORS = {
-    'Car': ClassPrior(1.53, 0.15, 1.68, 0.12, 3.98, 1.47, 3.9),
-    'Van': ClassPrior(2.08, 0.27, 1.91, 0.30, 4.90, 1.50, 4.7),
-    'Truck': ClassPrior(3.35, 0.33, 2.90, 0.35, 7.00, 3.00, 10.2),
-    'Tram': ClassPrior(3.53, 0.34, 2.54, 0.35, 10.0, 5.00, 16.0),
+    'Car': ClassPrior(1.53, 0.15, 1.68, 0.12, 3.98, 1.47, 3.9, 0.7),
+    'Van': ClassPrior(2.08, 0.27, 1.91, 0.30, 4.90, 1.50, 4.7, 0.8),
+    'Truck': ClassPrior(3.35, 0.33, 2.90, 0.35, 7.00, 3.00, 10.2, 1.0),
+    'Tram': ClassPrior(3.53, 0.34, 2.54, 0.35, 10.0, 5.00, 16.0, 1.5),
     'Pedestrian': ClassPrior(1.73, 0.08, 0.55, 0.15, 0.30, 0.30, 0.6),
     'Person_sitting': ClassPrior(1.27, 0.28, 0.59, 0.20, 0.30, 0.30, 0.8),
     'Cyclist': ClassPrior(1.72, 0.09, 1.00, 0.45, 1.20, 1.00, 1.7),
-    'Misc': ClassPrior(1.90, 0.55, 1.40, 0.50, 2.00, 1.00, 2.2),
+    'Misc': ClassPrior(1.90, 0.55, 1.40, 0.50, 2.00, 1.00, 2.2, 0.3),
 }
 # A class ranging does not know: a road user of some size; the cues' spreads are so wide
 # that the road contact decides where it has one.
-GENERIC_PRIOR = ClassPrior(1.70, 0.70, 1.50, 0.80, 2.00, 1.50, 3.0)
+GENERIC_PRIOR = ClassPrior(1.70, 0.70, 1.50, 0.80, 2.00, 1.50, 3.0, 0.3)
 
 MIN_HEIGHT_SPREAD = 0.04
 MIN_WIDTH_SPREAD = 0.05

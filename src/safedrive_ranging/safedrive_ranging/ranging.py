@@ -58,6 +58,7 @@ CUE_TOP = RangedObject.CUE_TOP
 CUE_BITS = (CUE_ROAD, CUE_HEIGHT, CUE_WIDTH, CUE_TOP)
 
 METHODS = ('fused', 'road_plane')
+BOX_BOTTOMS = ('visible', 'near_face')
 VEHICLE_HYPOTHESES = ('Car', 'Van', 'Truck')
 # Cheaper class switches, as a share of class_switch_penalty: a detector's "Truck" is
 # COCO's truck, which also fires on vans and pickups (safedrive_detect's class map), so a
@@ -104,12 +105,18 @@ class RangingConfig:
     far_sigma_factor: float = 0.8
     longitudinal_std_floor_m: float = 0.15
     lateral_std_floor_m: float = 0.15
+    # What a box bottom is (range_boxes): 'near_face' (3D labels; the default detector's
+    # 640x192 boxes of near cars on drive 0052 too) | 'visible' (boxes ending at the wheels:
+    # the detector at 832x256 on drive 0052, README).
+    box_bottom: str = 'near_face'
     outside_tolerance: float = 1.0      # box edge beyond the image by this share of it
     class_priors: dict = field(default_factory=lambda: dict(CLASS_PRIORS))
 
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f'method {self.method!r}; expected one of {METHODS}')
+        if self.box_bottom not in BOX_BOTTOMS:
+            raise ValueError(f'box_bottom {self.box_bottom!r}; expected one of {BOX_BOTTOMS}')
         for name in ('max_range_m', 'road_height_std_m', 'road_grade_std_rad',
                      'box_edge_std_px', 'row_std_px', 'robust_scale', 'sigma_scale',
                      'cut_off_sigma_factor', 'truncated_sigma_factor', 'far_sigma_factor'):
@@ -141,6 +148,7 @@ class RangingResult:
     class_used: list = None                # prior used per box (a vehicle may switch)
     unknown_classes: tuple = ()            # class names that had no prior
     invalid_reasons: tuple = ()            # why boxes were invalid (distinct)
+    contact_row_px: np.ndarray = None      # the row taken as the near face's road line
 
     def __post_init__(self):
         n = len(self.status)
@@ -164,7 +172,31 @@ def range_boxes(camera, boxes, class_names, config=RangingConfig(), horizon_offs
     1-sigma `horizon_std_px`; by default 0 and fy * road_grade_std_rad. `width_m` and
     `width_std_m` ((N,), NaN = unknown): each object's own width where known (memory.py),
     used instead of the class's.
+
+    config.box_bottom says what a box's bottom edge is: 'near_face' (the near face's road
+    line: boxes projected from 3D boxes, as KITTI's tracking labels are) or 'visible' (the
+    object's lowest visible point, as a detector's box: for a vehicle its wheels' contact,
+    the class's overhang behind the near face; 0.9 m at 5 m is 20 px). A 'visible' bottom
+    is moved to the near face's row at the estimated depth, twice.
     """
+    args = (camera, boxes, class_names, config, horizon_offset_px, horizon_std_px,
+            width_m, width_std_m)
+    result = _range(*args)
+    if config.box_bottom != 'visible':
+        return result
+    overhang = np.array([p.overhang_m for p in _priors_of(result.class_used, config)])
+    fh = camera.focal_y * camera.mount.camera_height_m
+    for _ in range(2):
+        depth = result.depth_m
+        with np.errstate(invalid='ignore', divide='ignore'):
+            shift = fh * (1.0 / depth - 1.0 / (depth + overhang))
+        shift = np.where(np.isfinite(shift) & (depth > 0), shift, 0.0)
+        result = _range(*args, bottom_shift_px=shift)
+    return result
+
+
+def _range(camera, boxes, class_names, config, horizon_offset_px, horizon_std_px, width_m,
+           width_std_m, bottom_shift_px=None):
     boxes = np.asarray(boxes, float).reshape(-1, 4)
     n = len(boxes)
     if len(class_names) != n:
@@ -172,6 +204,8 @@ def range_boxes(camera, boxes, class_names, config=RangingConfig(), horizon_offs
     geometry = _box_geometry(camera, boxes, config)
     geometry['own_width'] = np.full((2, n), np.nan) if width_m is None else \
         np.array([np.broadcast_to(width_m, (n,)), np.broadcast_to(width_std_m, (n,))], float)
+    if bottom_shift_px is not None:  # the near face's road line, below the visible bottom
+        geometry['clipped'][:, 3] += np.where(geometry['valid'], bottom_shift_px, 0.0)
     x1, y1, x2, y2 = geometry['clipped'].T
     status = np.full(n, STATUS_OK, dtype=np.uint8)
     valid = geometry['valid']
@@ -256,7 +290,7 @@ def range_boxes(camera, boxes, class_names, config=RangingConfig(), horizon_offs
                          road_depth_m=road_depth, height_depth_m=height_depth,
                          longitudinal_std_m=lon_std, lateral_std_m=lat_std, width_m=width,
                          cues_used=cues, class_used=class_used, unknown_classes=unknown,
-                         invalid_reasons=geometry['reasons'])
+                         invalid_reasons=geometry['reasons'], contact_row_px=y2.copy())
 
 
 def _side_on(camera, geometry, depth, class_used, config):

@@ -27,6 +27,10 @@ PARAMETERS = (
      'camera pitch relative to the road [rad], positive looking down'),
     ('camera_roll_rad', MOUNT.roll_rad,
      'camera roll about its optical axis relative to the road [rad]'),
+    ('box_bottom', CONFIG.box_bottom,
+     "what a box's bottom edge is: visible = the object's lowest visible point (detector "
+     "boxes: a vehicle's wheels, its overhang behind the near face), near_face = the near "
+     "face's road line (boxes projected from 3D boxes, KITTI tracking labels)"),
     ('max_range_m', CONFIG.max_range_m,
      'objects farther than this get STATUS_BEYOND_MAX_RANGE [m]'),
     ('cut_off_margin_px', CONFIG.cut_off_margin_px,
@@ -70,7 +74,7 @@ PARAMETERS = (
 DEFAULTS = {name: default for name, default, _ in PARAMETERS}
 PARAMS_FILE = Path(__file__).resolve().parents[1] / 'config' / 'params.yaml'
 NODE_NAME = 'ranging'
-CONFIG_FIELDS = ('method', 'max_range_m', 'cut_off_margin_px', 'side_margin_px',
+CONFIG_FIELDS = ('method', 'box_bottom', 'max_range_m', 'cut_off_margin_px', 'side_margin_px',
                  'road_height_std_m', 'road_grade_std_rad', 'row_std_px', 'box_edge_std_px',
                  'robust_scale', 'class_switch_penalty', 'sigma_scale',
                  'cut_off_sigma_factor', 'truncated_sigma_factor',

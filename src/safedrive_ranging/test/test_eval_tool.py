@@ -62,7 +62,7 @@ def test_the_paper_method_is_worse_on_a_road_that_is_not_flat(kitti_objects):
 
 def test_detector_boxes_run_through_the_same_table(kitti_objects):
     text = run_tool('--kitti', kitti_objects, '--boxes', 'detector', '--per-object')
-    assert 'boxes=detector 640x192' in text
+    assert re.search(r'boxes=detector \d+x\d+', text), text[:300]
     counts = re.search(r"'matched': (\d+)", text)
     assert counts and int(counts.group(1)) >= 8, text
     assert table(text)['all', 'all <50 m'][0] >= 5

@@ -174,3 +174,18 @@ def test_sigmas_are_filled_and_grow_with_distance(camera):
     assert np.all(result.cues_used & RangedObject.CUE_ROAD_CONTACT)
     assert np.all(result.cues_used & RangedObject.CUE_HEIGHT)
     np.testing.assert_allclose(result.width_m, 1.7, atol=0.15)
+
+
+def test_a_box_that_ends_at_the_wheels_is_moved_to_the_near_face(camera):
+    # A detector's box of a car seen from behind ends at its wheels' contact, the overhang
+    # (0.7 m) behind the near face, not at the near face's road line as a 3D label does.
+    near_x = 7.0
+    label = object_box(camera, near_x, 0.2, 4.0, CAR.width_m, CAR.height_m)
+    wheels_row = camera.road_to_pixel([[near_x + CAR.overhang_m, 0.2]])[0, 1]
+    detector = [label[0], label[1], label[2], wheels_row]
+    visible = range_boxes(camera, [detector], ['Car'], RangingConfig(box_bottom='visible'))
+    as_label = range_boxes(camera, [detector], ['Car'], RangingConfig(box_bottom='near_face'))
+    assert visible.longitudinal_m[0] == pytest.approx(near_x, abs=0.25)
+    assert as_label.longitudinal_m[0] > near_x + 0.4
+    with pytest.raises(ValueError, match='box_bottom'):
+        RangingConfig(box_bottom='wheels')
