@@ -130,3 +130,40 @@ def test_bad_parameters_stop_the_node_with_a_clear_message(parameter, value):
         node.wait_for_line('cannot start', timeout=10)
     assert code == 2
     assert parameter in node.output()
+
+
+def test_default_node_publishes_sigmas_cues_and_the_pitch_it_used(ros_node, kitti_dir):
+    calibration = read_raw_camera_calibration(
+        kitti_dir / 'raw' / '2011_09_26' / 'calib_cam_to_cam.txt')
+    received = []
+    ros_node.create_subscription(RangedObjectArray, 'ranged_objects', received.append,
+                                 RESULT_QOS)
+    detections_pub = ros_node.create_publisher(Detection2DArray, 'detections', RESULT_QOS)
+    info_pub = ros_node.create_publisher(CameraInfo, 'camera/camera_info', STATE_PUBLISHER_QOS)
+    camera = CameraModel(calibration.P_rect, CameraMount())
+    msg = Detection2DArray()
+    msg.header.stamp.sec = 7
+    for near_x, y in ((12.0, 0.5), (25.0, -3.0), (40.0, 4.0)):
+        corners = np.array([[near_x, y + s * 0.84, z] for s in (-1, 1) for z in (0.0, 1.51)])
+        pixels = camera.project_vehicle(corners)
+        msg.detections.append(detection('Car', [*pixels.min(axis=0), *pixels.max(axis=0)]))
+    with ManagedProcess([NODE]) as node:
+        node.wait_for_line('pitch estimated per frame', timeout=60)
+        publish_until(info_pub, camera_info(calibration.P_rect), node, 'camera_info received')
+        deadline = time.monotonic() + 30
+        while not received and time.monotonic() < deadline:
+            detections_pub.publish(msg)
+            time.sleep(0.2)
+        assert received, node.output()
+    out = received[-1]
+    assert out.header.frame_id == 'base_link'
+    assert out.pitch_source in (RangedObjectArray.PITCH_CALIBRATED,
+                                RangedObjectArray.PITCH_ESTIMATED)
+    assert abs(out.camera_pitch_rad) < 0.005 and out.camera_pitch_std_rad > 0
+    for obj, near_x in zip(out.objects, (12.0, 25.0, 40.0)):
+        assert obj.status == RangedObject.STATUS_OK
+        assert obj.longitudinal_m == pytest.approx(near_x, rel=0.05)
+        assert obj.cues_used & RangedObject.CUE_ROAD_CONTACT
+        assert obj.cues_used & RangedObject.CUE_HEIGHT
+        assert 0 < obj.longitudinal_std_m < 0.2 * near_x and obj.lateral_std_m > 0
+    assert out.objects[0].longitudinal_std_m < out.objects[2].longitudinal_std_m
