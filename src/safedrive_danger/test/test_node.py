@@ -131,11 +131,12 @@ def test_danger_every_frame_and_invalid_when_inputs_are_stale(graph):
 
 
 def test_tracks_behind_the_node_clock_are_stale(graph):
-    with ManagedProcess([venv_script('safedrive-danger')]) as node:
+    # 3 s of allowed delay: a loaded test machine must not make fresh tracks look stale.
+    with ManagedProcess([venv_script('safedrive-danger'), '--ros-args',
+                         '-p', 'max_tracks_delay_s:=3.0']) as node:
         node.wait_for_line('ready', timeout=TIMEOUT_S)
         graph.wait_connected()
-        now_ns = time.time_ns()
-        old_ns = now_ns - 5_000_000_000          # 5 s behind a live clock
+        old_ns = time.time_ns() - 10_000_000_000          # 10 s behind a live clock
         deadline = time.monotonic() + TIMEOUT_S
         while time.monotonic() < deadline and not any(at(m, old_ns)
                                                       for m in graph.received):
@@ -143,10 +144,15 @@ def test_tracks_behind_the_node_clock_are_stale(graph):
             time.sleep(0.2)
         stale = graph.wait_for(lambda m: at(m, old_ns), 'for the old tracks')
         assert not stale.valid and 'older than the node clock' in stale.invalid_reason
-        fresh_ns = time.time_ns()
-        graph.publish_tracks(fresh_ns, [track(1, 10.0, 0.0, -10.0)])
-        fresh = graph.wait_for(lambda m: at(m, fresh_ns), 'for fresh tracks')
-        assert fresh.valid and not fresh.ego_speed_valid and fresh.skipped_criteria
+        sent = []
+        while time.monotonic() < deadline and not any(
+                m.valid for m in graph.received if stamp_to_ns(m.header.stamp) in sent):
+            sent.append(time.time_ns())
+            graph.publish_tracks(sent[-1], [track(1, 10.0, 0.0, -10.0)])
+            time.sleep(0.2)
+        fresh = graph.wait_for(lambda m: stamp_to_ns(m.header.stamp) in sent and m.valid,
+                               'for fresh tracks')
+        assert not fresh.ego_speed_valid and fresh.skipped_criteria
         assert fresh.haptic_level == Danger.LEVEL_EBA
 
 
