@@ -395,7 +395,7 @@ def _result(obj, zone, criterion, danger, kin, tti_s):
         lateral_m=obj.lateral_m, ttc_s=_range_over_closing(obj), time_to_impact_s=tti_s)
     if kin is not None:
         horizon = tti_s if math.isfinite(tti_s) else 0.0
-        result.in_path = math.isfinite(tti_s) and kin.in_path(horizon, 1.0)
+        result.in_path = math.isfinite(tti_s) and kin.in_path(horizon, 0.0)   # nominal
         result.lateral_clearance_m = kin.clearance_at(horizon)
         result.closing_speed_mps = kin.closing_mps
         result.closing_speed_std_mps = kin.closing_std_mps
