@@ -307,6 +307,26 @@ def format_tables(stats, times, far, ranged):
     return '\n'.join(lines)
 
 
+def format_agreement(specs, base, kitti_dir):
+    """INT8 against fp32 (same class, IoU >= 0.5) per configuration on drive 0052."""
+    from safedrive_detect.detector import Detector
+    frames = [rgb for _, rgb, _ in raw_frames(kitti_dir, LIDAR_DRIVES[1], 2)]
+    lines = [f'{"config":<22}{"fp32 boxes found by INT8":>26}{"mean IoU":>10}'
+             f'{"of fp32 >= 0.35":>17}   (drive 0052, {len(frames)} frames)']
+    for spec in specs:
+        spec = spec.partition(':')[0]
+        boxes = {}
+        for precision in ('fp32', 'int8'):
+            detector = Detector(parse_config(f'{spec}:{precision}', base))
+            boxes[precision] = [detector.detect(rgb) for rgb in frames]
+        found, total, mean_iou = agreement(boxes['fp32'], boxes['int8'])
+        sure = [[d for d in frame if d.score >= 0.35] for frame in boxes['fp32']]
+        sure_found, sure_total, _ = agreement(sure, boxes['int8'])
+        lines.append(f'{spec:<22}{f"{found}/{total} = {found / total:.3f}":>26}'
+                     f'{mean_iou:>10.3f}{f"{sure_found}/{sure_total}":>17}')
+    return '\n'.join(lines)
+
+
 def main(argv=None):
     from safedrive_detect.detector import Detector, DetectorConfig
     parser = argparse.ArgumentParser(prog='safedrive-detect-accuracy',
@@ -318,8 +338,14 @@ def main(argv=None):
     parser.add_argument('--threads', type=int, default=1)
     parser.add_argument('--lidar-step', type=int, default=3,
                         help='every Nth frame of the raw drives')
+    parser.add_argument('--agreement', action='store_true',
+                        help='instead: INT8 against fp32 per configuration on drive 0052 '
+                             '(every 2nd frame; the INT8 calibration never sees it)')
     args = parser.parse_args(argv)
     base = DetectorConfig(precision=args.precision, threads=args.threads, use_cuda=False)
+    if args.agreement:
+        print(format_agreement(args.configs.split(','), base, args.kitti))
+        return 0
     detectors = {spec: Detector(parse_config(spec, base)) for spec in args.configs.split(',')}
     print(f'precision {args.precision} unless named, {args.threads} onnxruntime thread(s)')
     reference = Detector(parse_config(REFERENCE, base))

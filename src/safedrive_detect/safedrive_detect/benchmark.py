@@ -1,10 +1,12 @@
 """Detector speed on real KITTI frames: per-stage ms per frame, and the node's frame rate.
 
 safedrive-detect-bench [--frames N] [--threads T] [--out out/]
-prints a table (median and p95 of preprocessing, inference, postprocessing and their sum
-at 640x192, 832x256 and 1248x384), then feeds the safedrive-detect node back-to-back over
-DDS (next frame as soon as the detections of the previous one arrive) and prints its
-frames per second. The table is also written to OUT/detect_benchmark.txt.
+prints a table (median and p95 of preprocessing, inference, postprocessing and their sum)
+for fp32 and INT8 at 640x192, 832x256, 1248x384 and the default 640x192 + horizon band,
+timed interleaved (one frame of each configuration in turn, so load changes hit all
+alike), then feeds the safedrive-detect node (its defaults) back-to-back over DDS (next
+frame as soon as the detections of the previous one arrive) and prints its frames per
+second. The table is also written to OUT/detect_benchmark.txt.
 """
 import argparse
 import os
@@ -16,7 +18,11 @@ import numpy as np
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
 DRIVE = Path('raw') / '2011_09_26' / '2011_09_26_drive_0052_sync' / 'image_02' / 'data'
-SIZES = ((640, 192), (832, 256), (1248, 384))
+# (label, DetectorConfig overrides); the band rows use the defaults' band.
+CONFIGS = [(f'{w}x{h} {p}', {'input_width': w, 'input_height': h, 'precision': p,
+                             'band_height_px': 0})
+           for w, h in ((640, 192), (832, 256), (1248, 384)) for p in ('fp32', 'int8')]
+CONFIGS += [(f'640x192+band {p}', {'precision': p}) for p in ('fp32', 'int8')]
 STAGES = ('preprocess', 'inference', 'postprocess', 'total')
 
 
@@ -28,21 +34,24 @@ def load_frames(kitti_dir, count):
     return [np.ascontiguousarray(cv2.imread(str(p))[..., ::-1]) for p in paths]
 
 
-def time_detector(frames, width, height, threads, repeats, warmup=5):
+def time_detectors(frames, threads, repeats, warmup=5):
+    """{label: {stage: (median, p95)}} of every CONFIGS entry, timed interleaved."""
     from safedrive_detect.detector import Detector, DetectorConfig
-    detector = Detector(DetectorConfig(input_width=width, input_height=height,
-                                       threads=threads))
-    for rgb in frames[:warmup]:
-        detector.detect(rgb)
-    samples = {stage: [] for stage in STAGES}
+    detectors = {label: Detector(DetectorConfig(threads=threads, **overrides))
+                 for label, overrides in CONFIGS}
+    for detector in detectors.values():
+        for rgb in frames[:warmup]:
+            detector.detect(rgb)
+    samples = {label: {stage: [] for stage in STAGES} for label in detectors}
     for i in range(repeats):
-        detector.detect(frames[i % len(frames)])
-        timings = detector.last_timings_ms
-        for stage in STAGES[:-1]:
-            samples[stage].append(timings[stage])
-        samples['total'].append(sum(timings.values()))
-    return {stage: (float(np.median(v)), float(np.percentile(v, 95)))
-            for stage, v in samples.items()}
+        for label, detector in detectors.items():
+            detector.detect(frames[i % len(frames)])
+            timings = detector.last_timings_ms
+            for stage in STAGES[:-1]:
+                samples[label][stage].append(timings[stage])
+            samples[label]['total'].append(sum(timings.values()))
+    return {label: {stage: (float(np.median(v)), float(np.percentile(v, 95)))
+                    for stage, v in stages.items()} for label, stages in samples.items()}
 
 
 def time_node(frames, threads, repeats, timeout_s=120.0):
@@ -107,7 +116,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--kitti', default=str(REPO_ROOT.parent / 'shared' / 'kitti'))
     parser.add_argument('--frames', type=int, default=100, help='timed frames per size')
-    parser.add_argument('--threads', type=int, default=2, help='onnxruntime threads')
+    parser.add_argument('--threads', type=int, default=1, help='onnxruntime threads')
     parser.add_argument('--out', default=str(REPO_ROOT / 'out'))
     parser.add_argument('--skip-node', action='store_true', help='only time the core')
     args = parser.parse_args(argv)
@@ -117,20 +126,20 @@ def main(argv=None):
     frames = load_frames(args.kitti, 78)
     load_before = os.getloadavg()[0]
     lines = [f'safedrive_detect benchmark: YOLOv4-tiny, drive 0052 frames (1242x375), '
-             f'{args.frames} frames per size, {args.threads} onnxruntime threads, '
-             f'{os.cpu_count()} CPUs, load average {load_before:.2f} at start',
-             f'{"input":<10}' + ''.join(f'{s + " med":>16}{"p95":>8}' for s in STAGES)
+             f'{args.frames} frames per configuration (interleaved), {args.threads} '
+             f'onnxruntime threads, {os.cpu_count()} CPUs, load average {load_before:.2f} '
+             'at start',
+             f'{"input":<20}' + ''.join(f'{s + " med":>16}{"p95":>8}' for s in STAGES)
              + '   [ms per frame]']
     print(lines[0], '\n' + lines[1], flush=True)
-    for width, height in SIZES:
-        stats = time_detector(frames, width, height, args.threads, args.frames)
-        row = f'{f"{width}x{height}":<10}' + ''.join(
-            f'{stats[s][0]:>16.1f}{stats[s][1]:>8.1f}' for s in STAGES)
+    for label, stats in time_detectors(frames, args.threads, args.frames).items():
+        row = f'{label:<20}' + ''.join(f'{stats[s][0]:>16.1f}{stats[s][1]:>8.1f}'
+                                       for s in STAGES)
         lines.append(row)
         print(row, flush=True)
     if not args.skip_node:
         fps, median, p95 = time_node(frames, args.threads, args.frames)
-        lines.append(f'node safedrive-detect at 640x192, fed back-to-back over DDS: '
+        lines.append(f'node safedrive-detect (its defaults), fed back-to-back over DDS: '
                      f'{fps:.1f} frames/s; image publish -> detections received '
                      f'median {median:.1f} ms, p95 {p95:.1f} ms')
         print(lines[-1], flush=True)

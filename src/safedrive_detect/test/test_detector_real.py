@@ -16,7 +16,7 @@ def _rgb(path):
 
 @pytest.fixture(scope='module')
 def kitti_detector():
-    return Detector(DetectorConfig())  # the defaults: INT8 at 640x192 (+ band) for KITTI's 1242x375
+    return Detector(DetectorConfig())  # defaults: INT8 at 640x192 + band for KITTI's 1242x375
 
 
 def test_bus_photo_has_a_bus_and_pedestrians():
