@@ -1,0 +1,33 @@
+"""The benchmark's verdict: start-up drops apart, every lower rate clean in every repetition."""
+from types import SimpleNamespace
+
+from safedrive_bringup.bench import drop_counts, STARTUP_FRAMES, sustained_rate
+
+
+def _run(rate, steady, startup=0):
+    return {'rate': rate, 'steady_drops': steady, 'startup_drops': startup}
+
+
+def test_verdict_needs_this_and_every_lower_rate_clean_in_every_repetition():
+    rates = [1, 2, 3, 4]
+    clean = [_run(1, 0), _run(2, 0), _run(3, 0), _run(4, 5)]
+    assert sustained_rate([clean, clean, clean], rates) == 3
+    # Rate 2 dropped once in the second repetition: rate 3 being clean does not count.
+    noisy = [_run(1, 0), _run(2, 1)]
+    assert sustained_rate([clean, noisy, clean], rates) == 1
+    # A lower rate that dropped decides even if a higher one was clean (the old verdict).
+    assert sustained_rate([[_run(1, 2), _run(2, 0)]], [1, 2]) is None
+    # Start-up drops do not count against a rate.
+    assert sustained_rate([[_run(1, 0, startup=3)]], [1]) == 1
+    # A rate one repetition never reached is not clean.
+    assert sustained_rate([clean, [_run(1, 0)]], rates) == 1
+
+
+def test_drops_before_the_first_answer_are_start_up_within_a_second_only():
+    stamps = list(range(30))
+    recording = SimpleNamespace(messages={'danger': {s: None for s in stamps[3:] if s != 20}},
+                                received={'detections': {s: 0 for s in stamps[2:]}})
+    assert drop_counts(recording, stamps) == (3, 1, 2)
+    nothing = SimpleNamespace(messages={'danger': {}}, received={'detections': {}})
+    startup, steady, undetected = drop_counts(nothing, stamps)
+    assert (startup, steady, undetected) == (STARTUP_FRAMES, 30 - STARTUP_FRAMES, 30)
