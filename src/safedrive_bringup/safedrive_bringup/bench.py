@@ -183,19 +183,22 @@ def format_tables(results, rates, frames, repeats):
              f'{os.cpu_count()} CPUs', '']
     lines.append('detector: bare inference vs Detector.detect() (this process, graph stopped) '
                  'vs the node in the graph (image -> detections p50 at rate 1) [ms]')
-    lines.append(f'{"config":<10}{"bare":>8}{"detect()":>10}{"node":>8}'
+    lines.append(f'{"config":<16}{"bare":>8}{"detect()":>10}{"node":>8}'
                  f'{"detect/bare":>13}{"node/detect":>13}   overrides')
     for name, result in results.items():
         bare = _median([b for b, _ in result['core']])
         full = _median([f for _, f in result['core']])
         node = _median([runs[0]['summary']['latency']['image -> detections'][1]
                         for runs in result['rounds'] if runs])
-        lines.append(f'{name:<10}{bare:>8.1f}{full:>10.1f}{node:>8.1f}{full / bare:>13.2f}'
+        lines.append(f'{name:<16}{bare:>8.1f}{full:>10.1f}{node:>8.1f}{full / bare:>13.2f}'
                      f'{node / full:>13.2f}   {CONFIGS[name] or "(params.yaml)"}')
+    every = [r for result in results.values() for rs in result['rounds'] for r in rs]
+    extra = sorted({n for r in every for n in r['cpu_percent']} - set(NODES) - set(TOOLS))
+    columns = list(NODES) + extra + list(TOOLS)   # extra: other graph processes (viz, sim)
     lines += ['', 'per run: steady drops (start-up drops) per repetition; medians over '
               'repetitions of e2e latency and CPU (% of one core)',
-              f'{"config":<10}{"rate":>5}{"fps":>5}  {"drops (start-up)":<22}{"no det":>7}'
-              f'{"e2e p50":>9}{"e2e p95":>9}  ' + ''.join(f'{n[:8]:>9}' for n in NODES + TOOLS)]
+              f'{"config":<16}{"rate":>5}{"fps":>5}  {"drops (start-up)":<22}{"no det":>7}'
+              f'{"e2e p50":>9}{"e2e p95":>9}  ' + ''.join(f'{n[:8]:>9}' for n in columns)]
     for name, result in results.items():
         for rate in rates:
             runs = [r for rs in result['rounds'] for r in rs if r['rate'] == rate]
@@ -204,11 +207,11 @@ def format_tables(results, rates, frames, repeats):
             drops = ' '.join(f"{r['steady_drops']}({r['startup_drops']})" for r in runs)
             e2e = [r['summary']['latency']['end to end (image -> danger)'] for r in runs]
             lines.append(
-                f'{name:<10}{rate:>5g}{10 * rate:>5.0f}  {drops:<22}'
+                f'{name:<16}{rate:>5g}{10 * rate:>5.0f}  {drops:<22}'
                 f"{_median([r['undetected'] for r in runs]):>7.0f}"
                 f'{_median([e[1] for e in e2e]):>9.1f}{_median([e[2] for e in e2e]):>9.1f}  '
-                + ''.join(f"{_median([r['cpu_percent'][n] for r in runs]):>9.0f}"
-                          for n in NODES + TOOLS))
+                + ''.join(f"{_median([r['cpu_percent'].get(n, np.nan) for r in runs]):>9.0f}"
+                          for n in columns))
     first = next(iter(results.values()))
     base = next((r for rs in first['rounds'] for r in rs if r['rate'] == rates[0]), None)
     if base is not None:
