@@ -9,6 +9,7 @@ from safedrive_common.qos import RESULT_QOS, STATE_PUBLISHER_QOS
 from safedrive_common.stamps import ns_to_stamp, stamp_to_ns
 from safedrive_common.testing import ManagedProcess, RosPeer, venv_script
 from safedrive_msgs.msg import RangedObject, RangedObjectArray, Track, TrackArray
+from sensor_msgs.msg import CameraInfo
 from safedrive_tracker.core import TrackerConfig
 from safedrive_tracker.node import NODE_PARAMETERS
 import yaml
@@ -28,6 +29,8 @@ class Peer(RosPeer):
                                                  RESULT_QOS)
         self.twist = self.node.create_publisher(TwistStamped, 'vehicle/twist',
                                                 STATE_PUBLISHER_QOS)
+        self.camera_info = self.node.create_publisher(CameraInfo, 'camera/camera_info',
+                                                      STATE_PUBLISHER_QOS)
         self.received = {}
         self.node.create_subscription(
             TrackArray, 'tracks',
@@ -35,7 +38,7 @@ class Peer(RosPeer):
             RESULT_QOS)
 
     def wait_connected(self):
-        super().wait_connected([self.ranged, self.twist], ['tracks'])
+        super().wait_connected([self.ranged, self.twist, self.camera_info], ['tracks'])
 
     def send(self, stamp_ns, objects, ego_speed_mps=None):
         if ego_speed_mps is not None:
@@ -125,6 +128,31 @@ def test_tracks_every_frame_with_stable_ids_velocity_and_resets(peer):
             assert not track.absolute_velocity_valid
         node.wait_for_line('max_ego_speed_mps', timeout=TIMEOUT_S)
         assert node.process.poll() is None
+
+
+def test_tracks_leaving_the_camera_view_are_deleted(peer):
+    # KITTI camera_info (P_rect_02, 1242 px): a car overtaken on the right slides out of
+    # the view; unmatched there, it is deleted at once instead of coasting for 0.6 s.
+    with ManagedProcess([venv_script('safedrive-tracker'), '--ros-args',
+                         '--params-file', str(PARAMS)]) as node:
+        node.wait_for_line('ready', timeout=TIMEOUT_S)
+        peer.wait_connected()
+        info = CameraInfo(width=1242, height=375)
+        info.p = [721.5377, 0.0, 609.5593, 44.85728, 0.0, 721.5377, 172.854, 0.2163791,
+                  0.0, 0.0, 1.0, 0.002745884]
+        peer.camera_info.publish(info)
+        node.wait_for_line('field of view from camera_info', timeout=TIMEOUT_S)
+        for frame in range(8):
+            out = peer.send(START_NS + frame * PERIOD_NS, [ranged(12.0 - frame, -6.0)])
+        (track,) = out.tracks
+        assert track.state == Track.STATE_CONFIRMED
+        # Predicted at x = 3 m, y = -6 m: 50 deg right, outside the 41 deg view.
+        assert peer.send(START_NS + 9 * PERIOD_NS, []).tracks == []
+        # In view, a missed car coasts.
+        for frame in range(10, 14):
+            peer.send(START_NS + frame * PERIOD_NS, [ranged(30.0, 0.0)])
+        (track,) = peer.send(START_NS + 14 * PERIOD_NS, []).tracks
+        assert track.state == Track.STATE_COASTING
 
 
 def test_bad_parameter_stops_the_node_with_a_clear_message():
