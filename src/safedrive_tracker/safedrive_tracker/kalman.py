@@ -258,12 +258,16 @@ class KalmanTracker(TrackerBase):
             cost = np.where(same & (mahalanobis <= gate_chi2),
                             mahalanobis + log_det + width_cost, np.inf)
             face = np.zeros(cost.shape, int)
-            # Face changes only where that fails for an established track of the class,
-            # and the detection is within a face jump plus the gate of the track.
-            reach = (track_jump[part, None]
-                     + np.sqrt(gate_chi2 * (a + d + track_jump_var[part, None])))
-            near = y[..., 0] ** 2 + y[..., 1] ** 2 <= reach ** 2
-            rows, cols = np.nonzero(np.isinf(cost) & same & near & established[part, None])
+            # Face changes only for an established track that no detection of its class
+            # fits without one, and only towards detections within a face jump plus the
+            # gate of it.
+            lost = established[part] & ~np.isfinite(cost).any(axis=1)
+            rows, cols = np.nonzero(same & lost[:, None])
+            if len(rows):
+                reach = (track_jump[part][rows] + np.sqrt(gate_chi2 * (
+                    a[rows, cols] + d[rows, cols] + track_jump_var[part][rows])))
+                near = y[rows, cols, 0] ** 2 + y[rows, cols, 1] ** 2 <= reach ** 2
+                rows, cols = rows[near], cols[near]
             if len(rows):
                 jump, jump_var, possible = self._jumps(chunk[rows])        # (K, 5, ...)
                 yj = zm[cols, None, :] - (self._x[chunk[rows], None, :2] + jump)
@@ -290,28 +294,33 @@ class KalmanTracker(TrackerBase):
         t_index, m_index, face, cost = self._pair_costs(tracks, cue, meas, gate_chi2)
         if len(cost) == 0:
             return []
-        track_nodes, t_pos = np.unique(t_index, return_inverse=True)
-        meas_nodes, m_pos = np.unique(m_index, return_inverse=True)
-        if len(track_nodes) * len(meas_nodes) <= DENSE_LIMIT:
-            label = np.zeros(len(track_nodes) + len(meas_nodes), int)
+        tracks, meas = np.asarray(tracks, int), np.asarray(meas, int)
+        if len(tracks) * len(meas) <= DENSE_LIMIT:
+            # Small: one matrix over the tracks and detections taking part (both sorted).
+            groups = [(tracks, meas, np.searchsorted(tracks, t_index),
+                       np.searchsorted(meas, m_index), slice(None))]
         else:
+            track_nodes, t_pos = np.unique(t_index, return_inverse=True)
+            meas_nodes, m_pos = np.unique(m_index, return_inverse=True)
             size = len(track_nodes) + len(meas_nodes)
             graph = coo_matrix((np.ones(len(cost)), (t_pos, m_pos + len(track_nodes))),
                                shape=(size, size))
             _, label = connected_components(graph, directed=False)
+            groups = []
+            for group in np.unique(label[t_pos]):
+                edges = label[t_pos] == group
+                g_tracks, g_t = np.unique(t_index[edges], return_inverse=True)
+                g_meas, g_m = np.unique(m_index[edges], return_inverse=True)
+                groups.append((g_tracks, g_meas, g_t, g_m, edges))
         pairs = []
-        edge_group = label[t_pos]
-        for group in np.unique(edge_group):
-            edges = edge_group == group
-            g_tracks, g_t = np.unique(t_pos[edges], return_inverse=True)
-            g_meas, g_m = np.unique(m_pos[edges], return_inverse=True)
+        for g_tracks, g_meas, g_t, g_m, edges in groups:
             matrix = np.full((len(g_tracks), len(g_meas)), GATED)
             faces = np.zeros(matrix.shape, int)
             matrix[g_t, g_m], faces[g_t, g_m] = cost[edges], face[edges]
-            for r, c in zip(*linear_sum_assignment(matrix)):
-                if matrix[r, c] < GATED:
-                    pairs.append((int(track_nodes[g_tracks[r]]), int(meas_nodes[g_meas[c]]),
-                                  int(faces[r, c])))
+            rows, cols = linear_sum_assignment(matrix)
+            keep = matrix[rows, cols] < GATED
+            pairs += list(zip(g_tracks[rows[keep]].tolist(), g_meas[cols[keep]].tolist(),
+                              faces[rows[keep], cols[keep]].tolist()))
         return pairs
 
     def _second_chance(self, pairs, cue):
