@@ -347,12 +347,14 @@ class KalmanTracker(TrackerBase):
         tracks = np.array([t for t, _, _ in pairs])
         meas = np.array([m for _, m, _ in pairs])
         jumps = np.array([f for _, _, f in pairs])
-        jump, jump_var, _ = self._jumps(tracks)
-        rows = np.arange(len(tracks))
-        # The visible face changed: the track moves with it, its velocity stays.
-        self._x[tracks, :2] += jump[rows, jumps]
-        self._P[tracks, 0, 0] += jump_var[rows, jumps, 0]
-        self._P[tracks, 1, 1] += jump_var[rows, jumps, 1]
+        changed = np.nonzero(jumps)[0]
+        if len(changed):
+            # The visible face changed: the track moves with it, its velocity stays.
+            jump, jump_var, _ = self._jumps(tracks[changed])
+            rows, moved = np.arange(len(changed)), tracks[changed]
+            self._x[moved, :2] += jump[rows, jumps[changed]]
+            self._P[moved, 0, 0] += jump_var[rows, jumps[changed], 0]
+            self._P[moved, 1, 1] += jump_var[rows, jumps[changed], 1]
         y = z[meas] - self._x[tracks, :2]
         y[:, 0] = np.where(bound[meas] & (y[:, 0] > 0.0), 0.0, y[:, 0])
         variance = std[meas] ** 2
@@ -370,11 +372,11 @@ class KalmanTracker(TrackerBase):
         nis = np.einsum('ki,kij,kj->k', y, S_inv, y)
         dof = np.where(consistent_bound, 1.0, 2.0)          # a satisfied bound: lateral only
         self._x[tracks] += (K @ y[:, :, None])[:, :, 0]
-        # Joseph form keeps P symmetric and positive definite.
-        IKH = np.eye(4) - np.concatenate([K, np.zeros_like(K)], axis=2)
-        self._P[tracks] = (IKH @ P @ IKH.transpose(0, 2, 1)
-                           + K @ R @ K.transpose(0, 2, 1))
-        return {int(t): (float(n), float(d)) for t, n, d in zip(tracks, nis, dof)}
+        # P - K S K^T (K is the optimal gain, so this equals the Joseph form), kept
+        # exactly symmetric.
+        P = P - K @ S @ K.transpose(0, 2, 1)
+        self._P[tracks] = 0.5 * (P + P.transpose(0, 2, 1))
+        return dict(zip(tracks.tolist(), zip(nis.tolist(), dof.tolist())))
 
     def _delete_lost(self, stamp_s, updated):
         """Delete tracks unseen for too long, and unmatched ones the camera cannot see."""
