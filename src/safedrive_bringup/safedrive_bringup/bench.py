@@ -145,10 +145,11 @@ def load_frames(kitti_dir, count=20):
     return [np.ascontiguousarray(cv2.imread(str(p))[..., ::-1]) for p in paths]
 
 
-def graph_round(name, bag, rates, out_dir, source_stamps):
+def graph_round(name, bag, rates, out_dir, source_stamps, without=()):
     """Start the graph with configuration `name`, replay at each rate; runs and memory."""
     runs = []
-    with GraphSession(out_dir, parameters={'detect': CONFIGS[name]}) as session:
+    with GraphSession(out_dir, parameters={'detect': CONFIGS[name]},
+                      without=without) as session:
         session.wait_until_connected()
         for rate in rates:
             run = run_at_rate(session, bag, rate, out_dir, source_stamps)
@@ -247,7 +248,11 @@ def main(argv=None):
     parser.add_argument('--kitti', default=str(Path(__file__).resolve().parents[4] / 'shared' /
                                                'kitti'),
                         help='KITTI folder for the detector core timing (skipped if absent)')
+    parser.add_argument('--without', default='',
+                        help='comma-separated optional graph processes to leave out '
+                             '(e.g. viz, the display node)')
     args = parser.parse_args(argv)
+    without = tuple(n for n in args.without.split(',') if n)
     bag, out_dir = Path(args.bag), Path(args.out) / 'bench'
     if not (bag / 'metadata.yaml').is_file():
         print(f'safedrive-bench: {bag}: not a rosbag2 folder (no metadata.yaml)',
@@ -268,7 +273,8 @@ def main(argv=None):
             for name in names:
                 if frames:
                     results[name]['core'].append(time_core(CONFIGS[name], frames))
-                runs, memory = graph_round(name, bag, rates, out_dir, source_stamps)
+                runs, memory = graph_round(name, bag, rates, out_dir, source_stamps,
+                                           without)
                 results[name]['rounds'].append(runs)
                 results[name]['memory'] = memory
                 print(f'[bench] {name} repetition {repeat + 1}: ' + ', '.join(
@@ -281,6 +287,8 @@ def main(argv=None):
         if not result['core']:
             result['core'] = [(float('nan'), float('nan'))]
     table = format_tables(results, rates, len(source_stamps), args.repeats)
+    if without:
+        table = f'graph without: {", ".join(without)}\n' + table
     print(table)
     (Path(args.out) / 'bench.txt').write_text(table + '\n')
     print(f"\nwritten to {Path(args.out) / 'bench.txt'}")

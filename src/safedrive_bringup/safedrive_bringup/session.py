@@ -34,7 +34,7 @@ class GraphError(RuntimeError):
 
 class GraphSession:
 
-    def __init__(self, out_dir, connect_timeout_s=120.0, parameters=None):
+    def __init__(self, out_dir, connect_timeout_s=120.0, parameters=None, without=()):
         self.out_dir = Path(out_dir)
         self.logs = self.out_dir / 'logs'
         self.pty_link = self.out_dir / 'haptics.pty'
@@ -46,6 +46,11 @@ class GraphSession:
         os.environ.update(run_environment())   # one domain for every process of the run
         graph = load_graph(package_share('safedrive_bringup') / 'config' / 'graph.yaml',
                            {'HAPTICS_PORT': str(self.pty_link)})
+        unknown = set(without) - {spec.name for spec in graph}
+        if unknown:
+            raise GraphError(f'without {sorted(unknown)}: no such process in graph.yaml')
+        # `without`: optional processes left out (e.g. the display node in a benchmark).
+        graph = [spec for spec in graph if spec.name not in without]
         for spec in graph:
             for key, value in self.parameters.get(spec.name, {}).items():
                 spec.argv += ['-p', f'{key}:={value}']
