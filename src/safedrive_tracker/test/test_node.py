@@ -9,9 +9,9 @@ from safedrive_common.qos import RESULT_QOS, STATE_PUBLISHER_QOS
 from safedrive_common.stamps import ns_to_stamp, stamp_to_ns
 from safedrive_common.testing import ManagedProcess, RosPeer, venv_script
 from safedrive_msgs.msg import RangedObject, RangedObjectArray, Track, TrackArray
-from sensor_msgs.msg import CameraInfo
 from safedrive_tracker.core import TrackerConfig
 from safedrive_tracker.node import NODE_PARAMETERS
+from sensor_msgs.msg import CameraInfo
 import yaml
 
 PARAMS = Path(__file__).resolve().parents[1] / 'config' / 'params.yaml'
