@@ -134,7 +134,15 @@ def main(argv=None):
     sizes = [tuple(int(v) for v in s.lower().split('x')) for s in args.input_size or
              [f'{default.input_width}x{default.input_height}']]
     onnx_path, names = default_model_paths()
-    int8 = {'{}x{}'.format(*size): str(default_model_paths('int8', size)[0]) for size in sizes}
+    int8 = {}
+    for size in sizes:
+        try:
+            int8['{}x{}'.format(*size)] = str(default_model_paths('int8', size)[0])
+        except FileNotFoundError as error:
+            # No calibration frames here (no ../shared/kitti): the fp32 model still works
+            # (precision:=fp32); the node names this cause if it is asked for INT8.
+            print(f'safedrive_detect.models: INT8 {size[0]}x{size[1]} not built: {error}',
+                  file=sys.stderr)
     print(json.dumps({'model_path': str(onnx_path), 'names_path': str(names),
                       'int8_model_paths': int8}))
     return 0
