@@ -50,3 +50,8 @@ processes:
     respawn_delay: 1.0
     parameters:
       port: ${HAPTICS_PORT}
+  - name: viz                  # image overlays, 3D markers, camera TF (Foxglove, RViz)
+    node: safedrive-viz
+    params: safedrive_viz/config/params.yaml
+    respawn: true              # a display crash must not stop the safety chain
+    respawn_delay: 1.0

@@ -15,7 +15,8 @@ NODES = [('safedrive_detect', 'safedrive-detect', 'detect'),
          ('safedrive_ranging', 'safedrive-ranging', 'ranging'),
          ('safedrive_tracker', 'safedrive-tracker', 'tracker'),
          ('safedrive_danger', 'safedrive-danger', 'danger'),
-         ('safedrive_haptics', 'safedrive-haptics', 'haptics')]
+         ('safedrive_haptics', 'safedrive-haptics', 'haptics'),
+         ('safedrive_viz', 'safedrive-viz', 'viz')]
 
 
 def generate_launch_description():

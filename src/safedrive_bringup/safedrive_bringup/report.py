@@ -64,11 +64,22 @@ def summarize(recording, source_stamps, device_levels=None, ego_source=None):
         'invalid_danger': sum(1 for s in answered if not danger[s].valid),
         'danger_levels': {LEVEL_NAMES[k]: levels.get(k, 0) for k in LEVEL_NAMES},
         'device_levels': device_levels,
-        'eba_requests': sum(1 for _, msg in recording.eba if msg.active),
+        'eba_requests': eba_episodes(recording.eba),
         'max_danger': max((float(danger[s].max_danger) for s in answered), default=0.0),
         'latency': latency_table(recording),
         'ego_speed_source': ego_source,
     }
+
+
+def eba_episodes(eba_messages):
+    """Times the EBA request went active: /eba/request is a state republished at a fixed
+    rate, so counting active messages would count time, not requests."""
+    episodes, active = 0, False
+    for _, msg in eba_messages:
+        if msg.active and not active:
+            episodes += 1
+        active = bool(msg.active)
+    return episodes
 
 
 def format_summary(summary):
@@ -84,7 +95,7 @@ def format_summary(summary):
     if summary['device_levels'] is not None:
         lines.append('level changes the device got:     ' + (', '.join(
             f'{k} {v}' for k, v in summary['device_levels'].items()) or 'none'))
-    lines.append(f"EBA requests (active):            {summary['eba_requests']}")
+    lines.append(f"EBA request episodes:             {summary['eba_requests']}")
     if summary.get('ego_speed_source'):
         lines.append(f"ego speed source:                 {summary['ego_speed_source']}")
     lines.append('latency on the recorder clock      frames   p50 ms   p95 ms   max ms')
