@@ -18,7 +18,7 @@ export ROS_DOMAIN_ID
 export FASTRTPS_DEFAULT_PROFILES_FILE ?= $(CURDIR)/src/safedrive_common/safedrive_common/fastdds.xml
 export PYTHONUNBUFFERED := 1
 
-.PHONY: env test lint demo bench clean
+.PHONY: env test lint demo bench clean eval eval-ranging eval-tracker eval-egomotion danger-scenarios
 
 env:
 	@bash tools/setup_env.sh
@@ -34,6 +34,29 @@ demo: env
 
 bench: env
 	$(VENV)/bin/safedrive-bench --bag $(BAG) --out $(OUT)
+
+# Long evaluations on real KITTI data in ../shared (and the synthetic danger suite); each
+# package README quotes what these print. `make eval` runs them all (about 10 minutes).
+KITTI ?= ../shared/kitti
+TRACKING ?= $(KITTI)/tracking/training
+
+eval: eval-ranging eval-tracker eval-egomotion danger-scenarios
+
+eval-ranging: env
+	$(VENV)/bin/safedrive-eval-ranging --kitti-tracking $(TRACKING) --sequences 0001 0003 0005 0007 0009 --out $(OUT)/ranging/held_out --csv $(OUT)/ranging/held_out.csv
+	$(VENV)/bin/safedrive-eval-ranging --kitti-tracking $(TRACKING) --out $(OUT)/ranging/all
+	$(VENV)/bin/safedrive-eval-ranging --raw-drive $(KITTI)/raw/2011_09_26/2011_09_26_drive_0052_sync --cache .cache/tracker --out $(OUT)/ranging
+
+eval-tracker: env
+	mkdir -p $(OUT)/tracker
+	$(VENV)/bin/safedrive-eval-tracker --kitti-tracking $(TRACKING) --out $(OUT)/tracker/kitti_tracking.txt --tracks-csv $(OUT)/tracker/tracks.csv
+
+eval-egomotion: env
+	$(VENV)/bin/safedrive-eval-egomotion --kitti $(KITTI) --out $(OUT)/egomotion
+
+danger-scenarios: env
+	mkdir -p $(OUT)
+	$(VENV)/bin/safedrive-danger-scenarios --seeds 20 --out $(OUT)/danger_scenarios.md
 
 clean:
 	rm -rf $(OUT) .cache src/*/build src/*/*.egg-info
