@@ -20,7 +20,7 @@ import numpy as np
 from safedrive_detect.class_map import (default_class_map_path, find_riders, load_class_map,
                                         union_box)
 from safedrive_detect.converter import HEADS_METADATA_KEY, INPUT_NAME
-from safedrive_detect.yolo import class_aware_nms, decode_head, letterbox_geometry, nms
+from safedrive_detect.yolo import class_aware_nms, decode_head_above, letterbox_geometry, nms
 
 PAD_VALUE = 127  # letterbox padding, mid grey as in Darknet's letterbox
 PRECISIONS = ('fp32', 'int8')
@@ -220,11 +220,14 @@ class Detector:
                                                    self.config.input_height)
         boxes, scores = [], []
         for raw, head in zip(raw_outputs, self.heads):
-            head_boxes, objectness, class_probs = decode_head(
-                raw, head['anchors'], head['scale_x_y'], input_width, input_height)
+            head_boxes, objectness, class_probs = decode_head_above(
+                raw, head['anchors'], head['scale_x_y'], input_width, input_height,
+                self.config.score_threshold, self._needed_ids)
             boxes.append(head_boxes)
-            scores.append(objectness[:, None] * class_probs[:, self._needed_ids])
+            scores.append(objectness[:, None] * class_probs)
         boxes, scores = np.concatenate(boxes), np.concatenate(scores)
+        if not len(scores):
+            return boxes, np.zeros(0, np.float32), np.zeros(0, int)
         best = scores.argmax(axis=1)
         best_score = scores[np.arange(len(scores)), best]
         keep = best_score >= self.config.score_threshold

@@ -18,6 +18,37 @@ def _sigmoid(x):
     return 1.0 / (1.0 + np.exp(-x))
 
 
+def decode_head_above(raw, anchors, scale_x_y, input_width, input_height, min_objectness,
+                      class_ids):
+    """decode_head for the cells whose objectness reaches `min_objectness` only.
+
+    Returns (boxes [K, 4], objectness [K], class probabilities [K, len(class_ids)]) of
+    those rows, in decode_head's order. A score is objectness x class probability, so no
+    row below the threshold can score above it: the rest need not be decoded (on the
+    tiny model at 640x192 about 1 row in 100 passes 0.25).
+    """
+    anchor_count = len(anchors)
+    _, channels, grid_h, grid_w = raw.shape
+    values = raw[0].reshape(anchor_count, channels // anchor_count, grid_h * grid_w)
+    # sigmoid(t) >= p  <=>  t >= logit(p): compare the raw values, no exp for the rest.
+    limit = np.log(min_objectness / (1.0 - min_objectness)) if 0 < min_objectness < 1 \
+        else (-np.inf if min_objectness <= 0 else np.inf)
+    anchor, cell = np.nonzero(values[:, 4] >= limit)
+    picked = values[anchor, :, cell]                      # [K, 5 + C]
+    row, column = np.divmod(cell, grid_w)
+    stride_x, stride_y = input_width / grid_w, input_height / grid_h
+    offset = (scale_x_y - 1.0) / 2.0
+    anchors = np.asarray(anchors, dtype=np.float32)[anchor]
+    centre_x = (column + _sigmoid(picked[:, 0]) * scale_x_y - offset) * stride_x
+    centre_y = (row + _sigmoid(picked[:, 1]) * scale_x_y - offset) * stride_y
+    box_w = np.exp(np.minimum(picked[:, 2], 20.0)) * anchors[:, 0]
+    box_h = np.exp(np.minimum(picked[:, 3], 20.0)) * anchors[:, 1]
+    boxes = np.stack([centre_x - box_w / 2, centre_y - box_h / 2,
+                      centre_x + box_w / 2, centre_y + box_h / 2], axis=-1).astype(np.float32)
+    return (boxes.reshape(-1, 4), _sigmoid(picked[:, 4]),
+            _sigmoid(picked[:, 5:][:, class_ids]).reshape(len(picked), len(class_ids)))
+
+
 def decode_head(raw, anchors, scale_x_y, input_width, input_height):
     """One raw head [1, A*(5+C), gh, gw] -> (boxes [N, 4] x1y1x2y2 input px, obj [N], cls [N, C]).
 

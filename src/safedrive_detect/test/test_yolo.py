@@ -66,3 +66,18 @@ def test_frame_gaps_count_missing_frames_from_the_stamps():
     assert gaps.add(0) == 0                   # a replay restarted: no gap, period relearnt
     assert gaps.add(5 * period) == 0          # too little history to judge
     assert gaps.missing_total == 3
+
+
+def test_decoding_only_the_cells_above_the_objectness_threshold_changes_nothing():
+    from safedrive_detect.yolo import decode_head_above
+    rng = np.random.default_rng(3)
+    raw = rng.normal(-2.0, 2.0, (1, 3 * (5 + 7), 6, 20)).astype(np.float32)
+    anchors = [[10, 14], [23, 27], [37, 58]]
+    boxes, objectness, classes = decode_head(raw, anchors, 1.05, 640, 192)
+    keep = np.flatnonzero(objectness >= 0.25)
+    assert 0 < keep.size < objectness.size
+    ids = np.array([0, 2, 6])
+    fast = decode_head_above(raw, anchors, 1.05, 640, 192, 0.25, ids)
+    np.testing.assert_allclose(fast[0], boxes[keep], rtol=1e-5, atol=1e-3)
+    np.testing.assert_allclose(fast[1], objectness[keep], rtol=1e-6)
+    np.testing.assert_allclose(fast[2], classes[keep][:, ids], rtol=1e-6)
