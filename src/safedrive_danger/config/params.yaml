@@ -69,7 +69,7 @@ danger:
     max_ego_speed_age_s: 0.5
     max_ego_speed_mps: 70.0
     max_tracks_delay_s: 1.0
-    node_clock_check: 'auto'
+    node_clock_check: 'strict'
     replay_clock_offset_s: 86400.0
     frame_id: 'base_link'
     tracks_timeout_s: 0.5

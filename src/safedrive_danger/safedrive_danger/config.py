@@ -262,9 +262,9 @@ NODE_PARAMETERS = (
      'implausible [m/s] (252 km/h: above the top speed of a VW Passat B6)'),
     ('max_tracks_delay_s', 1.0, 'tracks stamped more than this behind (or ahead of) the node '
      'clock make the output invalid [s] (use_sim_time for replays; see README)'),
-    ('node_clock_check', 'auto', '"auto": judge tracks against the node clock unless the '
-     'two clocks are more than replay_clock_offset_s apart (a replay without use_sim_time: '
-     'noted in skipped_criteria); "strict": always; "off": never'),
+    ('node_clock_check', 'strict', '"strict": always judge tracks against the node clock '
+     '(replays need use_sim_time and the player\'s /clock); "auto": not when the two clocks '
+     'are more than replay_clock_offset_s apart (noted in skipped_criteria); "off": never'),
     ('replay_clock_offset_s', 86400.0, 'auto node_clock_check: data and node clock this far '
      'apart [s] are taken as a replay without use_sim_time'),
     ('frame_id', 'base_link', 'header.frame_id of danger (the frame of its positions)'),

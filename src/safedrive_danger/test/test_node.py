@@ -4,6 +4,7 @@ import time
 
 from geometry_msgs.msg import TwistStamped
 import pytest
+from rosgraph_msgs.msg import Clock
 from safedrive_common.qos import DANGER_QOS, RESULT_QOS, STATE_PUBLISHER_QOS
 from safedrive_common.stamps import ns_to_stamp, stamp_to_ns
 from safedrive_common.testing import ManagedProcess, RosPeer, venv_script
@@ -19,6 +20,7 @@ class Graph(RosPeer):
         self.tracks = self.node.create_publisher(TrackArray, 'tracks', RESULT_QOS)
         self.twist = self.node.create_publisher(TwistStamped, 'vehicle/twist',
                                                 STATE_PUBLISHER_QOS)
+        self.clock = self.node.create_publisher(Clock, '/clock', 10)
         self.received = []
         self.node.create_subscription(Danger, 'danger', self.received.append, DANGER_QOS)
 
@@ -30,6 +32,9 @@ class Graph(RosPeer):
         msg.header.stamp = ns_to_stamp(stamp_ns)
         msg.twist.linear.x = speed
         self.twist.publish(msg)
+
+    def publish_clock(self, stamp_ns):
+        self.clock.publish(Clock(clock=ns_to_stamp(stamp_ns)))
 
     def publish_tracks(self, stamp_ns, tracks):
         msg = TrackArray(tracks=tracks)
@@ -65,8 +70,9 @@ def at(msg, stamp_ns):
 
 
 def test_danger_every_frame_and_invalid_when_inputs_are_stale(graph):
+    # A KITTI replay as the graph runs it: use_sim_time, the player's /clock.
     with ManagedProcess([venv_script('safedrive-danger'), '--ros-args',
-                         '-p', 'tracks_timeout_s:=1.0']) as node:
+                         '-p', 'tracks_timeout_s:=1.0', '-p', 'use_sim_time:=true']) as node:
         node.wait_for_line('ready', timeout=TIMEOUT_S)
         graph.wait_connected()
         waiting = graph.wait_for(lambda m: not m.valid, 'before the first tracks')
@@ -75,6 +81,12 @@ def test_danger_every_frame_and_invalid_when_inputs_are_stale(graph):
         # A car 10 m ahead closing at 10 m/s: TTC 1 s -> EBA. The twist is 30 ms older
         # than the image, as on KITTI where oxts and camera are stamped apart.
         t0 = KITTI_STAMP_NS
+        deadline = time.monotonic() + TIMEOUT_S     # the node's /clock subscription
+        while time.monotonic() < deadline and graph.clock.get_subscription_count() == 0:
+            time.sleep(0.05)
+        for _ in range(10):       # the node clock follows /clock before the first tracks
+            graph.publish_clock(t0)
+            time.sleep(0.05)
         closing = track(42, 10.0, 0.1, -10.0)
         parked = track(7, 20.0, 7.0, -10.0, state=Track.STATE_TENTATIVE)
         broken = track(9, math.nan, 0.0, -10.0)
@@ -82,15 +94,18 @@ def test_danger_every_frame_and_invalid_when_inputs_are_stale(graph):
             graph.publish_twist(t0 + i * 100_000_000 - 30_000_000, 10.0)
         time.sleep(0.5)           # the speeds are in before the first tracks
         for i in range(5):
+            graph.publish_clock(t0 + i * 100_000_000)
             graph.publish_tracks(t0 + i * 100_000_000, [closing, parked, broken])
             time.sleep(0.05)
-        frame = graph.wait_for(lambda m: at(m, t0), 'for the first frame')
-        assert frame.valid and frame.invalid_reason == ''
+        # (the watchdog's 'no tracks received yet' is stamped with the node clock: t0 too)
+        frame = graph.wait_for(lambda m: at(m, t0) and 'no tracks' not in m.invalid_reason,
+                               'for the first frame')
+        assert frame.valid and frame.invalid_reason == '', frame.invalid_reason
         assert frame.header.frame_id == 'base_link'
         assert frame.profile == 'default' and frame.ego_speed_mps == 10.0
         assert frame.ego_speed_valid
-        # 2011 stamps, node clock today: judged between the inputs only, and said so.
-        assert [c.split(':')[0] for c in frame.skipped_criteria] == ['node_clock_freshness']
+        # 2011 stamps on a 2011 /clock: fresh, nothing skipped.
+        assert list(frame.skipped_criteria) == []
         assert frame.max_danger_track_id == 42 and frame.max_danger == 10.0
         assert frame.haptic_level == Danger.LEVEL_EBA
         assert [o.track_id for o in frame.objects] == [42, 7, 9]
@@ -103,6 +118,8 @@ def test_danger_every_frame_and_invalid_when_inputs_are_stale(graph):
 
         # Tracks 2 s after the newest speed: no ego speed, yet relative motion decides.
         stale_ns = t0 + 2_400_000_000
+        graph.publish_clock(stale_ns)
+        time.sleep(0.1)
         graph.publish_tracks(stale_ns, [closing])
         degraded = graph.wait_for(lambda m: at(m, stale_ns), 'for the degraded frame')
         assert degraded.valid and not degraded.ego_speed_valid
@@ -116,6 +133,7 @@ def test_danger_every_frame_and_invalid_when_inputs_are_stale(graph):
         # An implausible speed is refused, not used.
         graph.publish_twist(stale_ns, 300.0)
         refused_ns = stale_ns + 100_000_000
+        graph.publish_clock(refused_ns)
         graph.publish_tracks(refused_ns, [closing])
         refused = graph.wait_for(lambda m: at(m, refused_ns), 'after a 300 m/s twist')
         assert not refused.ego_speed_valid
@@ -154,6 +172,10 @@ def test_tracks_behind_the_node_clock_are_stale(graph):
                                'for fresh tracks')
         assert not fresh.ego_speed_valid and fresh.skipped_criteria
         assert fresh.haptic_level == Danger.LEVEL_EBA
+        # By default (strict) a 2011 stamp without use_sim_time is stale, with the reason.
+        graph.publish_tracks(KITTI_STAMP_NS, [track(1, 10.0, 0.0, -10.0)])
+        kitti = graph.wait_for(lambda m: at(m, KITTI_STAMP_NS), 'for the 2011 tracks')
+        assert not kitti.valid and 'older than the node clock' in kitti.invalid_reason
 
 
 def test_bad_parameter_stops_the_node_with_a_clear_message():
@@ -170,12 +192,15 @@ def test_paper_profile_with_the_test_fallback_speed(graph):
                          '-p', 'profile:=paper', '-p', 'fallback_ego_speed_mps:=10.0']) as node:
         node.wait_for_line('FALLBACK ego speed', timeout=TIMEOUT_S)
         graph.wait_connected()
-        stamp = KITTI_STAMP_NS
+        sent = []                  # fresh stamps (strict node clock check), until one is in
         deadline = time.monotonic() + TIMEOUT_S
-        while time.monotonic() < deadline and not any(at(m, stamp) for m in graph.received):
-            graph.publish_tracks(stamp, [track(3, 10.0, 0.0, 0.0)])
+        while time.monotonic() < deadline and not any(
+                m.valid for m in graph.received if stamp_to_ns(m.header.stamp) in sent):
+            sent.append(time.time_ns())
+            graph.publish_tracks(sent[-1], [track(3, 10.0, 0.0, 0.0)])
             time.sleep(0.2)
-        frame = graph.wait_for(lambda m: at(m, stamp), 'for the paper frame')
+        frame = graph.wait_for(lambda m: stamp_to_ns(m.header.stamp) in sent and m.valid,
+                               'for the paper frame')
         assert frame.valid and frame.profile == 'paper' and frame.ego_speed_mps == 10.0
         assert round(frame.max_danger, 1) == 8.2          # the worked value
         assert frame.haptic_level == Danger.LEVEL_2
