@@ -3,7 +3,8 @@
 What the graph does with the sample bag (bags/kitti_2011_09_26_drive_0052), without DDS:
 per camera frame the detector core (YOLOv4-tiny, safedrive_detect) on the bag's decoded
 JPEG image, the ranging core with the ranging node's parameters and the bag's camera_info,
-the default tracker with the ego speed of /vehicle/twist, and both danger profiles on the
+the default tracker with the ego speed of /vehicle/twist (per-object sigma and width from
+ranging, field of view from camera_info, as the tracker node), and both danger profiles on the
 same tracks. The ego speed of a frame is the twist stamped closest to it (the danger node's
 rule), and only when within 0.5 s.
 
@@ -21,6 +22,7 @@ from pathlib import Path
 import sys
 
 import numpy as np
+from safedrive_common.field_of_view import FieldOfView
 from safedrive_common.scenarios import Measurement
 from safedrive_danger.common import from_track
 from safedrive_danger.config import DangerConfig
@@ -100,21 +102,39 @@ def read_bag(bag_dir, cache_dir=None):
                      boxes=boxes, twists=sorted(twists))
 
 
-def ranged_frames(recording):
-    """Per frame, the Measurements of the ranging core (ranging node defaults)."""
+def _camera(recording):
+    """(CameraModel, RangingConfig) with the ranging node's parameter file."""
     from safedrive_ranging.camera_model import CameraModel
-    from safedrive_ranging.ranging import range_boxes
     from safedrive_ranging.settings import from_values, load_params_file
 
     mount, config = from_values(load_params_file())
-    camera = CameraModel(recording.P, mount, recording.image_size)
+    return CameraModel(recording.P, mount, recording.image_size), config
+
+
+def field_of_view(recording):
+    """The tracker's field of view from the bag's camera_info, as the tracker node sets
+    it (safedrive_common.field_of_view; optical centre from the ranging mount)."""
+    camera, config = _camera(recording)
+    return FieldOfView.from_projection(camera.P, recording.image_size[0],
+                                       camera.center_vehicle[:2], config.max_range_m)
+
+
+def ranged_frames(recording):
+    """Per frame, the Measurements of the ranging core (ranging node defaults), with the
+    per-object sigma and width that RangedObject carries to the tracker node (a 0 or
+    non-finite sigma is unknown to the tracker core, as in the node)."""
+    from safedrive_ranging.ranging import range_boxes
+
+    camera, config = _camera(recording)
     frames = []
     for boxes in recording.boxes:
         corners = np.array([[b.x1, b.y1, b.x2, b.y2] for b in boxes], float).reshape(-1, 4)
         ranged = range_boxes(camera, corners, [b.class_name for b in boxes], config)
-        frames.append([Measurement(b.class_name, float(ranged.longitudinal_m[i]),
-                                   float(ranged.lateral_m[i]), int(ranged.status[i]),
-                                   source=b) for i, b in enumerate(boxes)])
+        frames.append([Measurement(
+            b.class_name, float(ranged.longitudinal_m[i]), float(ranged.lateral_m[i]),
+            int(ranged.status[i]), longitudinal_std_m=float(ranged.longitudinal_std_m[i]),
+            lateral_std_m=float(ranged.lateral_std_m[i]), width_m=float(ranged.width_m[i]),
+            source=b) for i, b in enumerate(boxes)])
     return frames
 
 
@@ -138,6 +158,8 @@ def replay(recording, tracker_config=None, profiles=('default', 'paper'),
            danger_configs=None):
     """Per frame: tracker once, every profile on its tracks; list[FrameRecord]."""
     tracker = make_tracker(tracker_config or TrackerConfig())
+    if hasattr(tracker, 'set_field_of_view'):      # the kalman tracker (the default)
+        tracker.set_field_of_view(field_of_view(recording))
     configs = danger_configs or {p: DangerConfig(profile=p).validate() for p in profiles}
     evaluators = {p: DangerEvaluator(c) for p, c in configs.items()}
     records = []
