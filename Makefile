@@ -18,7 +18,7 @@ export ROS_DOMAIN_ID
 export FASTRTPS_DEFAULT_PROFILES_FILE ?= $(CURDIR)/src/safedrive_common/safedrive_common/fastdds.xml
 export PYTHONUNBUFFERED := 1
 
-.PHONY: env test lint demo bench clean eval eval-ranging eval-tracker eval-egomotion danger-scenarios
+.PHONY: env test lint demo bench colcon-test clean eval eval-ranging eval-tracker eval-egomotion danger-scenarios
 
 env:
 	@bash tools/setup_env.sh
@@ -57,6 +57,15 @@ eval-egomotion: env
 danger-scenarios: env
 	mkdir -p $(OUT)
 	$(VENV)/bin/safedrive-danger-scenarios --seeds 20 --out $(OUT)/danger_scenarios.md
+
+# The ROS user's path: the whole workspace built and tested with colcon (under out/colcon).
+COLCON := PATH=$(CURDIR)/$(VENV)/bin:$$PATH $(VENV)/bin/colcon --log-base $(OUT)/colcon/log
+COLCON_BASES := --build-base $(OUT)/colcon/build --install-base $(OUT)/colcon/install
+colcon-test: env
+	$(COLCON) build --symlink-install --base-paths src $(COLCON_BASES)
+	$(COLCON) test --base-paths src $(COLCON_BASES) --return-code-on-test-failure \
+		--test-result-base $(OUT)/colcon/test_results
+	$(COLCON) test-result --verbose --test-result-base $(OUT)/colcon/test_results
 
 clean:
 	rm -rf $(OUT) .cache src/*/build src/*/*.egg-info

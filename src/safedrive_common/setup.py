@@ -12,6 +12,8 @@ setup(
         (f'share/{PACKAGE}', ['package.xml']),
     ],
     install_requires=['setuptools', 'numpy'],
+    # colcon test runs pytest only for packages that declare it (else unittest: 0 tests).
+    extras_require={'test': ['pytest']},
     zip_safe=True,
     maintainer='safedrive developers',
     maintainer_email='safedrive@example.org',

@@ -14,6 +14,8 @@ setup(
         (f'share/{PACKAGE}/config', glob('config/*.yaml')),
     ],
     install_requires=['setuptools', 'numpy', 'scipy'],
+    # colcon test runs pytest only for packages that declare it (else unittest: 0 tests).
+    extras_require={'test': ['pytest']},
     zip_safe=True,
     maintainer='safedrive developers',
     maintainer_email='safedrive@example.org',

@@ -221,3 +221,22 @@ def process_sockets(pid):
             if fields[9] in inodes:
                 found.append((protocol, address(fields[1], family), address(fields[2], family)))
     return found
+
+
+def prepare_test_session():
+    """What every test process needs (loopback-only DDS, a domain of its own): the set-up
+    of the repository's conftest.py and of each package's, so `colcon test` runs alone."""
+    from safedrive_common.env import configure_process_environment, pick_domain_id
+    configure_process_environment()
+    os.environ.setdefault('ROS_DOMAIN_ID', str(pick_domain_id()))
+
+
+def kitti_dir():
+    """Body of the `kitti_dir` fixture: the KITTI folder (safedrive_common.paths.kitti_root);
+    a test that needs real KITTI data fails loudly when it is missing."""
+    import pytest
+    from safedrive_common.paths import kitti_root
+    try:
+        return kitti_root()
+    except FileNotFoundError as error:
+        pytest.fail(str(error))
