@@ -59,7 +59,9 @@ danger-scenarios: env
 	$(VENV)/bin/safedrive-danger-scenarios --seeds 20 --out $(OUT)/danger_scenarios.md
 
 # The ROS user's path: the whole workspace built and tested with colcon (under out/colcon).
-COLCON := PATH=$(CURDIR)/$(VENV)/bin:$$PATH $(VENV)/bin/colcon --log-base $(OUT)/colcon/log
+# The wheels' ament index and CMake configs live in the venv (safedrive_msgs builds with them).
+COLCON := PATH=$(CURDIR)/$(VENV)/bin:$$PATH AMENT_PREFIX_PATH=$(CURDIR)/$(VENV) \
+	CMAKE_PREFIX_PATH=$(CURDIR)/$(VENV) $(VENV)/bin/colcon --log-base $(OUT)/colcon/log
 COLCON_BASES := --build-base $(OUT)/colcon/build --install-base $(OUT)/colcon/install
 colcon-test: env
 	$(COLCON) build --symlink-install --base-paths src $(COLCON_BASES)

@@ -6,7 +6,7 @@ import pytest
 from safedrive_bag_tools.frames import (CAMERA_HEIGHT_M, CAMERA_TO_BUMPER_M, CameraMount,
                                         rectified_cam0_to_cam, transform_points)
 from safedrive_common.kitti import read_raw_camera_calibration
-import yaml
+from safedrive_common.params import file_section
 
 RANGING_PARAMS = (Path(__file__).resolve().parents[2] / 'safedrive_ranging' / 'config'
                   / 'params.yaml')
@@ -15,7 +15,7 @@ RANGING_PARAMS = (Path(__file__).resolve().parents[2] / 'safedrive_ranging' / 'c
 def test_mount_agrees_with_the_ranging_defaults():
     if not RANGING_PARAMS.is_file():
         pytest.fail(f'{RANGING_PARAMS} not found: cannot check the shared camera mount')
-    params = yaml.safe_load(RANGING_PARAMS.read_text())['ranging']['ros__parameters']
+    params = file_section(RANGING_PARAMS, 'ranging')
     assert params['camera_to_bumper_m'] == CAMERA_TO_BUMPER_M
     assert params['camera_height_m'] == CAMERA_HEIGHT_M
     assert params.get('camera_lateral_offset_m', 0.0) == 0.0   # frames.py: on the centre line

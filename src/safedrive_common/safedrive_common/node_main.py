@@ -15,8 +15,14 @@ the context down at once and the node could no longer publish); the executor spi
 short slices and stops within SPIN_SLICE_S. The node's close(clean=...) runs while its
 context is still up, so it can still publish a last message (the haptics node withdraws
 the brake request and leaves the fault pattern unless the stop was clean).
+
+Parameters (safedrive_common.params): `--help` (or -h) before --ros-args prints the node's
+parameters and exits 0 without rclpy.init (no DDS); at start, names given with -p or in a
+params file that the node does not declare are warned about, and a set-parameters callback
+rejects run-time changes the node does not apply (unless the node installed its own).
 """
 import inspect
+from pathlib import Path
 import signal
 import sys
 
@@ -41,7 +47,27 @@ def _close(node, clean):
         close()
 
 
+def _wants_help(argv):
+    own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
+    return any(a in ('-h', '--help') for a in own)
+
+
+def _check_parameters(node):
+    from safedrive_common import params
+    for name in params.unknown_overrides(node):
+        node.get_logger().warning(
+            f'unknown parameter {name!r}: not a parameter of this node, ignored '
+            f'(--help lists them)')
+    if not getattr(node, 'parameter_guard', None):
+        node.parameter_guard = params.guard(node)
+
+
 def run_node(node_factory, args=None, executor_threads=1):
+    argv = list(sys.argv if args is None else args)
+    if _wants_help(argv):
+        from safedrive_common.params import help_text
+        print(help_text(Path(argv[0]).name if argv else 'node', node_factory), flush=True)
+        return 0
     configure_process_environment()
     import rclpy
     from rclpy.executors import (ExternalShutdownException, MultiThreadedExecutor,
@@ -62,6 +88,7 @@ def run_node(node_factory, args=None, executor_threads=1):
             print(f'[{getattr(node_factory, "__name__", "node")}] cannot start: {error}',
                   file=sys.stderr, flush=True)
             return 2
+        _check_parameters(node)
         executor = (MultiThreadedExecutor(num_threads=executor_threads)
                     if executor_threads > 1 else SingleThreadedExecutor())
         executor.add_node(node)

@@ -1,7 +1,7 @@
 # safedrive-danger parameters: the defaults of safedrive_danger.config
 # (regenerate: python -m safedrive_danger.config > config/params.yaml).
 # Descriptions and sources: README.md.
-danger:
+/**:
   ros__parameters:
     profile: 'default'
     danger_zone_half_width_m: 2.0

@@ -301,7 +301,7 @@ def params_yaml():
     """Text of config/params.yaml: every default (`python -m safedrive_danger.config`)."""
     lines = ['# safedrive-danger parameters: the defaults of safedrive_danger.config',
              '# (regenerate: python -m safedrive_danger.config > config/params.yaml).',
-             '# Descriptions and sources: README.md.', 'danger:', '  ros__parameters:']
+             '# Descriptions and sources: README.md.', '/**:', '  ros__parameters:']
     lines += [f'    {name}: {_yaml_value(default)}' for name, default, _, _ in
               parameter_fields()]
     for name in DICT_PARAMETERS:

@@ -1,9 +1,9 @@
 """config/params.yaml holds exactly the core's defaults (one source of truth)."""
 from pathlib import Path
 
+from safedrive_common.params import file_section
 from safedrive_danger.config import (DangerConfig, NODE_PARAMETERS, parameter_fields,
                                      params_yaml)
-import yaml
 
 PARAMS = Path(__file__).resolve().parents[1] / 'config' / 'params.yaml'
 
@@ -14,7 +14,7 @@ def test_params_yaml_is_the_generated_defaults():
 
 
 def test_params_yaml_parses_to_the_defaults():
-    values = yaml.safe_load(PARAMS.read_text())['danger']['ros__parameters']
+    values = file_section(PARAMS, 'danger')
     for name, default, _, _ in parameter_fields():
         assert values.pop(name) == default, name
     assert values.pop('vulnerability') == DangerConfig().vulnerability

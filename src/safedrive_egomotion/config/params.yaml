@@ -1,4 +1,4 @@
-egomotion:
+/**:                             # every node name and namespace (-r __ns:=, -r __node:=)
   ros__parameters:
     camera_height_m: 1.65          # camera above the road [m]: the metric scale (KITTI)
     camera_height_std_m: 0.03      # its uncertainty (load, tyres) [m]

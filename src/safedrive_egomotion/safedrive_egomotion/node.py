@@ -12,6 +12,7 @@ from collections import deque
 from geometry_msgs.msg import TwistStamped
 import numpy as np
 from rclpy.node import Node
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from safedrive_common.image import image_to_array, ImageFormatError
 from safedrive_common.node_main import NodeConfigurationError, run_node
 from safedrive_common.params import declare_all
@@ -77,8 +78,11 @@ class EgoMotionNode(Node):
                                                      STATE_PUBLISHER_QOS)
         self.create_subscription(CameraInfo, 'camera/camera_info', self.on_camera_info,
                                  STATE_SUBSCRIBER_QOS)
+        # qos_overrides./<topic>.subscription.{reliability,depth,...}:=... (read-only)
         self.create_subscription(Image, 'camera/image_raw', self.on_image,
-                                 IMAGE_SUBSCRIBER_QOS)
+                                 IMAGE_SUBSCRIBER_QOS,
+                                 qos_overriding_options=QoSOverridingOptions
+                                 .with_default_policies())
         if self.settings.use_detections:
             self.create_subscription(Detection2DArray, 'detections', self.on_detections,
                                      RESULT_QOS)

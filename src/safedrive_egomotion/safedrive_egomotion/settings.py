@@ -7,8 +7,8 @@ raising ValueError that names the parameter when a value cannot work.
 from dataclasses import dataclass, fields
 from pathlib import Path
 
+from safedrive_common.params import file_section
 from safedrive_egomotion.egomotion import EgoMotionConfig, validate_config
-import yaml
 
 CONFIG = EgoMotionConfig()
 
@@ -110,9 +110,5 @@ def from_values(values):
 
 
 def load_params_file(path=PARAMS_FILE):
-    """{name: value} of the egomotion node in a ROS parameters YAML file."""
-    data = yaml.safe_load(Path(path).read_text()) or {}
-    section = (data.get(NODE_NAME) or {}).get('ros__parameters')
-    if section is None:
-        raise ValueError(f'{path}: no {NODE_NAME}: ros__parameters: section')
-    return section
+    """{name: value} of the egomotion node in a ROS parameters YAML file ("/**:" or by name)."""
+    return file_section(path, NODE_NAME)

@@ -1,4 +1,4 @@
-haptics:
+/**:                             # every node name and namespace (-r __ns:=, -r __node:=)
   ros__parameters:
     port: out/haptics.pty          # the emulator's --link path in the demo; a real device: /dev/ttyACM0
     baud: 115200

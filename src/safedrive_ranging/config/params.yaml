@@ -1,4 +1,4 @@
-ranging:
+/**:                             # every node name and namespace (-r __ns:=, -r __node:=)
   ros__parameters:
     method: fused                  # fused (road plane + size cues) | road_plane (paper)
     camera_height_m: 1.65          # KITTI cameras above the road

@@ -6,9 +6,9 @@ ValueError that names the parameter when a value cannot work.
 """
 from pathlib import Path
 
+from safedrive_common.params import file_section
 from safedrive_ranging.camera_model import CameraMount
 from safedrive_ranging.ranging import METHODS, RangingConfig
-import yaml
 
 MOUNT = CameraMount()
 CONFIG = RangingConfig()
@@ -105,9 +105,5 @@ def from_values(values):
 
 
 def load_params_file(path=PARAMS_FILE):
-    """{name: value} of the ranging node in a ROS parameters YAML file."""
-    data = yaml.safe_load(Path(path).read_text()) or {}
-    section = data.get(NODE_NAME, {}).get('ros__parameters')
-    if section is None:
-        raise ValueError(f'{path}: no {NODE_NAME}: ros__parameters: section')
-    return section
+    """{name: value} of the ranging node in a ROS parameters YAML file ("/**:" or by name)."""
+    return file_section(path, NODE_NAME)

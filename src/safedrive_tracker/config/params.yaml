@@ -1,6 +1,6 @@
 # safedrive-tracker parameters (defaults of safedrive_tracker.core.TrackerConfig plus the
 # node's own; test_node.py checks they agree). Sources of the defaults: README.md.
-tracker:
+/**:                             # every node name and namespace (-r __ns:=, -r __node:=)
   ros__parameters:
     method: 'kalman'
     max_missed_frames: 0

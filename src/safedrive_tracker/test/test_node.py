@@ -5,6 +5,7 @@ import time
 
 from geometry_msgs.msg import TwistStamped
 import pytest
+from safedrive_common.params import file_section
 from safedrive_common.qos import RESULT_QOS, STATE_PUBLISHER_QOS
 from safedrive_common.stamps import ns_to_stamp, stamp_to_ns
 from safedrive_common.testing import ManagedProcess, RosPeer, venv_script
@@ -12,7 +13,6 @@ from safedrive_msgs.msg import RangedObject, RangedObjectArray, Track, TrackArra
 from safedrive_tracker.core import TrackerConfig
 from safedrive_tracker.node import NODE_PARAMETERS
 from sensor_msgs.msg import CameraInfo
-import yaml
 
 PARAMS = Path(__file__).resolve().parents[1] / 'config' / 'params.yaml'
 TIMEOUT_S = 40.0                      # generous: two cores shared by many processes
@@ -164,7 +164,7 @@ def test_bad_parameter_stops_the_node_with_a_clear_message():
 
 
 def test_params_yaml_holds_the_core_defaults():
-    params = yaml.safe_load(PARAMS.read_text())['tracker']['ros__parameters']
+    params = file_section(PARAMS, 'tracker')
     expected = asdict(TrackerConfig())
     expected.update({name: default for name, default, _ in NODE_PARAMETERS})
     assert params == expected
