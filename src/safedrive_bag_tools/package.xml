@@ -22,7 +22,15 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
+  <!-- declared imports (test/test_package_deps.py); PyPI names where rosdep has no key -->
+  <exec_depend>rosbags</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
+  <test_depend>mcap</test_depend>
+  <test_depend>mcap-ros2-support</test_depend>
+  <test_depend>rosbags</test_depend>
+  <test_depend>safedrive_ranging</test_depend>
+  <test_depend>std_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -13,9 +13,20 @@
   <exec_depend>python3-numpy</exec_depend>
   <!-- graph.yaml runs safedrive-viz; the demo report reuses its labels and colours -->
   <exec_depend>safedrive_viz</exec_depend>
-  <!-- demo: H.264 video (report.py), the played bag without --exclude-topic topics -->
+  <!-- demo: H.264 video (report.py), the played bag without the excluded topics -->
   <exec_depend>python3-av</exec_depend>
   <exec_depend>safedrive_bag_tools</exec_depend>
+
+  <!-- declared imports (test/test_package_deps.py); PyPI names where rosdep has no key -->
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>rosbags</exec_depend>
+  <!-- launch/safedrive.launch.py (ros2 launch) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>safedrive_detect</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

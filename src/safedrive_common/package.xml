@@ -14,6 +14,11 @@
   <exec_depend>safedrive_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
+  <!-- declared imports (test/test_package_deps.py); PyPI names where rosdep has no key -->
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>rosbags</exec_depend>
+  <exec_depend>rosidl_parser</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -19,6 +19,9 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
+  <!-- declared imports (test/test_package_deps.py); PyPI names where rosdep has no key -->
+  <exec_depend>rosbags</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
   <test_depend>safedrive_bringup</test_depend>
 

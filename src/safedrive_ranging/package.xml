@@ -17,6 +17,9 @@
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>safedrive_detect</exec_depend>
 
+  <!-- declared imports (test/test_package_deps.py); PyPI names where rosdep has no key -->
+  <exec_depend>rosbags</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
 
   <export>

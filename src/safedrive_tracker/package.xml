@@ -17,6 +17,11 @@
   <exec_depend>safedrive_detect</exec_depend>
   <exec_depend>safedrive_ranging</exec_depend>
 
+  <!-- declared imports (test/test_package_deps.py); PyPI names where rosdep has no key -->
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>motmetrics</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-yaml</test_depend>
 
