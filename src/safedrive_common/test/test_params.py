@@ -11,6 +11,7 @@ import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
 from safedrive_common import node_main, params
+from safedrive_common.paths import package_share
 from safedrive_common.testing import ManagedProcess, RosPeer, venv_script
 
 SRC = Path(__file__).resolve().parents[2]
@@ -155,7 +156,7 @@ class ParameterPeer(RosPeer):
 @pytest.fixture
 def ranging_with_a_file_under_a_namespace(tmp_path):
     pytest.importorskip('safedrive_ranging')
-    shipped = SRC / 'safedrive_ranging' / 'config' / 'params.yaml'
+    shipped = package_share('safedrive_ranging') / 'config' / 'params.yaml'
     text = shipped.read_text()
     assert '    max_range_m: 80.0\n' in text
     changed = tmp_path / 'params.yaml'
