@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Test-wide set-up: the middleware environment rules apply to every test process."""
 import os
 from pathlib import Path

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """colcon as a ROS user runs it: `colcon build --symlink-install`, `colcon test` and
 `colcon test-result` in a fresh workspace outside this checkout.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The whole graph on real data: a short piece of KITTI drive 0052, converted in the test.
 
 One graph session (emulator, the graph's nodes, recorder) serves every check; the checks that

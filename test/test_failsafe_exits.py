@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Every way a node can stop (safedrive_common.node_main), on a real rclpy process: only
 SIGINT is a clean stop; SIGTERM, SIGHUP and an exception are not, and each still runs the
 node's close() while it can publish (the haptics node withdraws the brake request there)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The safety chain under the launcher, over real DDS and a real pty: a dying node never
 leaves the haptic device off. A stand-in danger source (a real ROS process) feeds the
 real haptics node; the emulator is the device.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """ament_flake8 (PEP 8, 99 columns, import order, quotes) over all project Python code."""
 from pathlib import Path
 import re

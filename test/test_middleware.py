@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Every message type and a full-size camera image cross between processes over real DDS."""
 from pathlib import Path
 import sys

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """DDS never sends a packet off this machine: every socket of every graph process is on
 127.0.0.1 (the Fast DDS profile, safedrive_common/fastdds.xml)."""
 import ipaddress

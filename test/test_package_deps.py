@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Every package declares what it imports: the imports of its modules (an ast walk, lazy
 imports inside functions included) against the depend / exec_depend (and, for its tests,
 test_depend) entries of its package.xml, through rosdep keys.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The repository conftest's set-up here too, so `colcon test` can run this package alone."""
 import pytest
 from safedrive_common import testing

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """pip front end for the safedrive_msgs CMake (rosidl) package.
 
 `pip install --no-build-isolation src/safedrive_msgs` runs the rosidl generators of the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """pip front end for the tf2_msgs CMake (rosidl) package.
 
 The PyPI ROS wheels have no tf2_msgs, yet /tf and /tf_static need tf2_msgs/msg/TFMessage

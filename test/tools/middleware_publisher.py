@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Publisher process for test_middleware.py.
 
 messages TYPE...: publishes filled_message(TYPE, seed) for seeds 1..COUNT on topic

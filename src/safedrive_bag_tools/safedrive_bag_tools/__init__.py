@@ -1,1 +1,2 @@
+# SPDX-License-Identifier: Apache-2.0
 """KITTI raw to MCAP converter, bag player and recorder."""

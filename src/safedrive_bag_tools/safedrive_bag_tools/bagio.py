@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Writing rosbag2 MCAP bags safely, and the QoS each topic is offered with.
 
 A bag is written in a hidden temporary folder beside the target and only renamed to the

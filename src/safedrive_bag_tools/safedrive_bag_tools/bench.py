@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-bag-bench: the bag tools' figures, measured on the real KITTI drives.
 
 - conversion speed (frames/s) and bag size of drive 0052: raw rgb8 vs JPEG, with and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Frames and the rigid transforms between them (no ROS).
 
 Vehicle frame (REP 103): x forward, y left, z up, origin on the road below the middle of

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-kitti2bag: one KITTI raw synced drive -> a rosbag2 MCAP bag.
 
 Everything that is not measured by the drive's own files is said so, in a warning and in

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Readers for the files of one KITTI raw synced+rectified drive (no ROS).
 
 Layout and formats: ../shared/kitti/README.md. Every reader raises KittiFormatError (from

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Ego speed from consecutive velodyne scans: point-to-plane ICP on ground-removed points.
 
 For drives without oxts. The road plane gives no constraint along the road, so it is

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Build rosbags message objects (and their CDR bytes) for the converter; no rclpy.
 
 All types come from safedrive_common.bag_types.typestore(): Jazzy plus safedrive_msgs

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-play: publish a rosbag2 bag with its original timing (scaled by --rate).
 
 The serialized CDR goes straight to rclpy publishers (Publisher.publish accepts bytes):

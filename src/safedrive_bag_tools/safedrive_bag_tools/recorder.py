@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-record: subscribe raw (serialized) and write a rosbag2 MCAP bag.
 
 Topics are found by discovery every --discovery-period seconds, so a topic may appear after

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Types of any installed ROS interface package in the bag type store (no rclpy).
 
 The recorder must write each topic's schema into the MCAP file, so it needs the type's

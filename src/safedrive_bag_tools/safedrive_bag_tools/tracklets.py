@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """KITTI raw tracklet_labels.xml -> per-frame ground-truth boxes in the vehicle frame (no ROS).
 
 The file is boost-serialization XML: tracklets/item (objectType, h, w, l, first_frame,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Fixtures of the bag tool tests: real KITTI drives from ../shared/kitti and bags made
 from them by the converter."""
 from pathlib import Path

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Missing, truncated or malformed inputs: one clear error naming the file, no bag left."""
 import shutil
 import subprocess

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The vehicle frame of the ground truth is the ranging node's vehicle frame."""
 from pathlib import Path
 

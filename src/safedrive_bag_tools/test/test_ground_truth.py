@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Tracklets (real boost-serialization format) -> ground truth in the vehicle frame."""
 import math
 

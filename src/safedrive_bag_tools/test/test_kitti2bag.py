@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Convert real drive 0002 and read it back with rosbags and with mcap + mcap-ros2-support."""
 from pathlib import Path
 

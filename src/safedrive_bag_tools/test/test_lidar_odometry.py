@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Lidar ego speed: known motions of a real scan, and drive 0002 against its oxts vf."""
 import numpy as np
 import pytest

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-play in its own process, received by rclpy subscriptions in this process."""
 import re
 import threading

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-record in its own process, fed by the player API in this process."""
 import signal
 import time

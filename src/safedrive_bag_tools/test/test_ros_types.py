@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Types outside the bag type store come from their installed interface package."""
 import json
 from pathlib import Path

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """/tf_static of converted bags: the KITTI chain, latched, the type ROS tools read."""
 from pathlib import Path
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """ros2 launch safedrive_bringup safedrive.launch.py [haptics_port:=/dev/ttyUSB0]
 
 For colcon users with a full ROS 2 install; the same graph as config/graph.yaml, which

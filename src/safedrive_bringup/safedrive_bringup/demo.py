@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-demo: replay a bag through the whole graph and write the report under out/.
 
 Starts the haptic device emulator on a pty, the graph's nodes (config/graph.yaml, or

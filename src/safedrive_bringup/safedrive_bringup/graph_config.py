@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The graph file of safedrive-launch: which processes to start and how.
 
 ```yaml

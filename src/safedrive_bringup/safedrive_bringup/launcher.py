@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-launch: start the graph's processes, prefix their logs, stop them together.
 
 Each node runs as its own OS process (its own session and process group) with its

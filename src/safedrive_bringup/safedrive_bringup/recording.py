@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Read a recorded run of the graph (rosbag2 + MCAP) into per-topic, per-stamp tables.
 
 Every message of the graph carries the stamp of the camera image it came from, so one

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The demo's outputs from a recorded run: summary, danger timeline, bird's-eye views, video."""
 from collections import Counter
 from pathlib import Path

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The benchmark's verdict: start-up drops apart, every lower rate clean in every repetition."""
 from types import SimpleNamespace
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-launch supervises real processes: prefixes, ready lines, exits, Ctrl-C."""
 import json
 import os

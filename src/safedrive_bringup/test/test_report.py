@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Demo report: EBA counted as episodes of a republished state, not as messages."""
 from types import SimpleNamespace
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """A rosbags type store for Jazzy plus the safedrive_msgs definitions.
 
 The safedrive types are registered from the same .msg files rosidl builds, found in the

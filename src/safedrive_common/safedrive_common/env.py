@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The middleware environment every safedrive process runs in.
 
 Rules (see the top-level README):

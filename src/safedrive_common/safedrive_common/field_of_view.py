@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Which ground points a camera sees: the horizontal field of view on the road plane.
 
 A point (vehicle x forward, y left) is in view when it lies in front of the camera and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """sensor_msgs/Image <-> numpy without cv_bridge.
 
 Only the encodings the graph uses: rgb8, bgr8, mono8. Conversions check sizes and raise

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Readers for the KITTI files safedrive uses (calibration and object labels).
 
 Formats: see ../shared/kitti/README.md. Every reader raises KittiFormatError naming the

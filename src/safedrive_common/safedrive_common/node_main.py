@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The main() every safedrive node shares: environment, init, spin, shutdown on a signal.
 
 A node that cannot start (bad parameters, missing model file, ...) raises

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """ROS parameters the ROS way, in one line each: descriptions, ranges, read-only flags.
 
 - declare(): a descriptor with the description, an optional (min, max) range

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Where installed and source-tree files of the safedrive packages live.
 
 Three layouts are supported, looked up in this order:

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """builtin_interfaces/Time <-> seconds and nanoseconds."""
 
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Helpers for tests that start real processes on real DDS (loopback only)."""
 import os
 import queue

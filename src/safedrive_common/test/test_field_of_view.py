@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The camera's horizontal field of view on the road plane."""
 import math
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """KITTI tracking label reader on the real sequences in ../shared and on bad input."""
 import pytest
 

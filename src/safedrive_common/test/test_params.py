@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Parameters the ROS way: params files under `/**:`, ranges, read-only flags, unknown-name
 warnings and `--help`, checked on real node processes where it matters."""
 import math

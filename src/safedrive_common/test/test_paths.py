@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Files, executables and caches are found as a colcon install lays them out."""
 import os
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Pieces both profiles share: remap, zones, the object a danger is computed for."""
 from dataclasses import dataclass
 import math

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Which ego speed goes with a tracks frame, and when it is too old to use.
 
 Age is measured on the data clock, never the node clock: the speed's header stamp against

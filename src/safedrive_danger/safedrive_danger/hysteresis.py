@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Haptic level of a frame with hysteresis and a minimum on-time, so it does not flicker.
 
 A higher level is taken at once (never delay a warning). A lower one only when the danger

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Real-data replay: a recorded bag through detector, ranging, tracker and danger cores.
 
 What the graph does with the sample bag (bags/kitti_2011_09_26_drive_0052), without DDS:

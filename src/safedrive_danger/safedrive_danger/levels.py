@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Haptic levels from the danger D (paper Table 3) and the zone / criterion codes.
 
 The numbers are the constants of safedrive_msgs/Danger.msg and DangerObject.msg, repeated

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Scenarios of the danger suite, built with safedrive_common.scenarios.
 
 Euro NCAP CCRs / CCRm / CCRb and crossings, NHTSA's three FCW confirmation tests, braking

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-danger: tracks + vehicle/twist -> danger (safedrive_msgs/Danger), every frame.
 
 Thin ROS layer over safedrive_danger.core: parameters, message conversion, input freshness

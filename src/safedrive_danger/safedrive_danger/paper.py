@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The paper's danger evaluation (profile `paper`), without the authors' three defects.
 
 Per object, by zone (|lateral|: danger < 2 m, attention < 5 m, safe < 10 m):

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Closed-loop scenario suite: truth -> noisy ranging -> tracker -> danger, at 10 Hz.
 
 Per run the same noisy measurements go through the default tracker (safedrive_tracker)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The core's level, zone and criterion numbers are the message constants."""
 from safedrive_danger import common, levels
 from safedrive_msgs.msg import Danger, DangerObject, RangedObject, Track

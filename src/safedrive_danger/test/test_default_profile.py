@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The default profile: uncertainty-aware TTC, required deceleration and in-path test."""
 import math
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Which ego speed a frame gets, on the data clock."""
 import math
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Level hysteresis and minimum on-time, and the frame result of the default profile."""
 import math
 

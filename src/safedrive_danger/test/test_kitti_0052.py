@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Real data: KITTI drive 0052 through ranging, tracker and danger cores, default profile.
 
 The ego car creeps at 0-2.4 m/s (lidar-derived /vehicle/twist of the sample bag) behind a

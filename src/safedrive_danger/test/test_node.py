@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-danger in its own process over real DDS (loopback), rclpy in this process."""
 import math
 import time

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The paper profile against the worked values of issue 6 and its three known defects."""
 import math
 

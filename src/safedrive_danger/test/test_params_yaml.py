@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """config/params.yaml holds exactly the core's defaults (one source of truth)."""
 from pathlib import Path
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The visual ego-motion core: consecutive images -> forward speed, yaw rate, pitch.
 
 Per frame (pure numpy/OpenCV, no ROS):

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-eval-egomotion: camera ego speed against the references in ../shared.
 
 - KITTI raw drive 0002 (10 frames, real timestamps) against oxts vf;

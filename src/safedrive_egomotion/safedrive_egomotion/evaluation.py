@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Visual ego speed against a reference speed, frame by frame (no ROS).
 
 Sources (each yields Frame records in time order):

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The safedrive-egomotion node: camera/image_raw + camera_info -> vehicle/twist, egomotion.
 
 Thin wrapper around safedrive_egomotion.egomotion: parameters, message conversion,

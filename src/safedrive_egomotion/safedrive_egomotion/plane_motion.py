@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The road plane seen from a camera that moves over it: homography and robust fit.
 
 Road frame of the older image: origin at the camera, x right, y down (normal to the road),

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Synthetic road images: a textured ground plane rendered by its exact homography.
 
 For tests and for measuring the estimator where the truth is known. The texture is a

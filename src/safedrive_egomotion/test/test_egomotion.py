@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The estimator on synthetic road images: known motion and pitch, standstill, no texture."""
 import math
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The evaluation on real KITTI images: drive 0002 against oxts, the tool end to end."""
 from pathlib import Path
 

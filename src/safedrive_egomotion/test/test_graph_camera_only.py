@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The camera-only graph: egomotion is the only ego-speed source of tracker and danger."""
 from pathlib import Path
 

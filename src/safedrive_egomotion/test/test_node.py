@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-egomotion as a real process, talked to over real DDS (loopback only)."""
 import math
 import time

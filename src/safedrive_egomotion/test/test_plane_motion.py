@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The road-plane homography and its robust fit, on exact and noisy point pairs."""
 import numpy as np
 import pytest

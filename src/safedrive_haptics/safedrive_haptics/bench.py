@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-haptics-bench: latency from a danger publish to the frame reaching the device.
 
 Starts the emulator on a pty and the haptics node (min on-time 0, so every frame changes

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """What the actuator should do, from the stream of danger frames (no ROS, no I/O).
 
 Level source: the level asked for is the higher of Table 3 applied to the frame's

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The actuator's side of the SDH protocol (what the firmware does), with no I/O.
 
 A valid command sets the pattern and arms a hold timer of hold_ms; when no newer valid

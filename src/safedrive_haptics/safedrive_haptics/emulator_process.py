@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The emulator as a child process with its control channel (for tests and the benchmark)."""
 import subprocess
 import threading

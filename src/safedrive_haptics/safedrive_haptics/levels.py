@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Danger D -> haptic level (paper Table 3) and the minimum on-time that stops flicker."""
 import math
 

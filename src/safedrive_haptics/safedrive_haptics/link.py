@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The serial link to the actuator: one I/O thread that owns the port (pyserial, no ROS).
 
 The caller only sets the wanted pattern (command(), never blocks). The thread

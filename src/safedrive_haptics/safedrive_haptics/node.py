@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-haptics: danger -> haptic actuator on a serial port, brake request, diagnostics.
 
 Thin ROS layer: the decisions are in controller.py, the serial I/O in link.py (its own

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The SDH wire protocol between the host and the haptic actuator (version 1).
 
 Line-based ASCII in the style of NMEA 0183: `$<type>,<fields>*<checksum>\\r\\n`, where the

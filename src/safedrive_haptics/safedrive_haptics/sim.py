@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-haptics-sim: the haptic actuator emulated on a pseudo-terminal.
 
 Opens a pty, speaks the device side of the SDH protocol (device.py) and prints one line

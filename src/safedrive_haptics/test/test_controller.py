@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Table 3, minimum on-time, watchdog and brake request, on the pure controller."""
 import math
 

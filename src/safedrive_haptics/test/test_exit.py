@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """How the node starts and stops, over real DDS and a real pty: fault pattern until the
 first valid frame, a clean stop (SIGINT) switches the device off, any other stop leaves
 it in F; the brake request is withdrawn on either; the watchdog runs on a steady clock."""

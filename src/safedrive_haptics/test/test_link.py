@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The serial link against the emulator over a real pty (separate process, no mocks)."""
 import os
 import time

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The node in its own process, the emulator on a real pty, rclpy in this process."""
 import os
 import signal

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The SDH frames: encoding, checksums, every way a line can be wrong, line splitting."""
 import pytest
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-haptics-sim --link: what it may replace, what it removes, a dangling link."""
 import os
 import subprocess

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """A pinhole camera mounted on a vehicle, looking at a flat road.
 
 Frames (see CONTRIBUTING.md):

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-eval-ranging: ranging error against ground truth, per distance band and class.
 
 Sources of frames and truth:

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Measuring ranging against ground truth: truth from 3D boxes, matching, error tables, plot.
 
 Ground truth is taken the way ranging measures: the centre of the 3D box's face nearest

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Lidar ground truth for the detections of a KITTI raw drive (no labels needed).
 
 For one detection box: the velodyne points of the same frame that project into the box

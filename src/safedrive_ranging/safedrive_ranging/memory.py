@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The width an object showed while it was whole, for the frames in which it is cut off.
 
 A car we close in on loses its road contact below the image (stop-and-go); its height cue

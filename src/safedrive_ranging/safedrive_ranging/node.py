@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The safedrive-ranging node: detections + camera/camera_info -> ranged_objects.
 
 Thin wrapper around safedrive_ranging.ranging and .pitch: parameters, message conversion,

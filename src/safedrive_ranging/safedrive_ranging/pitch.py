@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Per-frame horizon (camera pitch to the road) from the frame's own objects.
 
 Each whole object with a visible road contact says where the horizon must be for its

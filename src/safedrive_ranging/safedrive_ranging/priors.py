@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Class size priors of the size cues, and how they were fitted.
 
 The size cues compare a box's pixel size with what an object of its class spans at a

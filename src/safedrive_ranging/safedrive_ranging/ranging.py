@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Ranging of detection boxes: where on the road, relative to the front bumper, is each object.
 
 Every box gives up to four estimates ("cues") of the camera depth d of its near face

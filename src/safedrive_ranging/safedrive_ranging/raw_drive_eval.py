@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Detector boxes of a KITTI raw drive ranged and compared with the lidar (lidar_truth.py).
 
 Detections come from safedrive_tracker.kitti_check.detect_drive (the project's detector,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The ranging parameters in one table, shared by the node and the evaluation tool.
 
 Each entry: (name, default, description). `from_values` turns a {name: value} dict (ROS

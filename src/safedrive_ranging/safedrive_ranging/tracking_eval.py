@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Ranging the label boxes of KITTI tracking sequences, and the tables of its errors.
 
 Every labelled object (not DontCare) of every frame is ranged with the core from its label

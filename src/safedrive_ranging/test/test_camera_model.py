@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The camera model against the real KITTI P_rect_02 and against hand-derived geometry."""
 import numpy as np
 import pytest

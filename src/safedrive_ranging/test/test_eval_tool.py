@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-eval-ranging on the real KITTI object frames and on a bag with ground truth."""
 import csv
 import math

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Ground truth from KITTI labels, matching and error tables."""
 import math
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The width memory: a car seen whole, then cut off at the bottom as we close in."""
 import numpy as np
 import pytest

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Per-frame horizon estimation on a synthetic scene whose camera pitch is known."""
 import numpy as np
 import pytest

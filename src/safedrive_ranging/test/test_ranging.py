@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Ranging of boxes synthesised from known 3D objects with the real KITTI camera."""
 import numpy as np
 import pytest

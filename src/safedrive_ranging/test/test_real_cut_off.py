@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The cut-off decision and its distance on real KITTI drive 0052, against the velodyne.
 
 Detector boxes (safedrive_detect via safedrive_tracker.kitti_check, cached in .cache) of the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The parameter table, the shipped params.yaml and their checks."""
 import pytest
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-bench-tracker: per-frame cost of the tracker core with many objects.
 
 50 cars (default) spread over three lanes, each moving at its own relative velocity,

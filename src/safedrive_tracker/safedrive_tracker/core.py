@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Tracker core: configuration, the per-track output and what both methods share.
 
 Two methods, chosen by TrackerConfig.method:

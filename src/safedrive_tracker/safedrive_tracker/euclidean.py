@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The paper's tracker (Starna & Guercio), kept for comparison.
 
 Each detection joins the first stored object (in order of creation) that lies within

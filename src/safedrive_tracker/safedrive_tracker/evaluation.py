@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Scoring a tracker against scenario ground truth (CLEAR-MOT-style counts).
 
 Per frame, each truth object is matched to at most one published track (tentative tracks

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The default tracker: a constant-velocity Kalman filter per track, global assignment.
 
 State per track: [x, y, vx, vy], the position and velocity of the object's near face

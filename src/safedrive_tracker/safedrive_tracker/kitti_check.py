@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Real-data check: how many track ids does the lead car of a KITTI raw drive get?
 
 Pipeline per frame, as in the graph but without DDS: the detector core (YOLOv4-tiny,

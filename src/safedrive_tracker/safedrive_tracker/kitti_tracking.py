@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The tracker judged on real KITTI tracks (label_02 of the KITTI tracking benchmark).
 
 Per sequence the labelled objects (DontCare left out) are the truth, in the vehicle frame

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-tracker: ranged_objects (+ vehicle/twist) -> tracks, every frame.
 
 Thin ROS layer over safedrive_tracker.core: parameters, message conversion, ego speed.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-eval-tracker: both methods on real KITTI tracks or the synthetic scenarios.
 
 With --kitti-tracking FOLDER (any folder in the KITTI tracking layout: label_02/, calib/)

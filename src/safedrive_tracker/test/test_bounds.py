@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Bounded, validated input (issue 15 item 7) and the camera-matched lifecycle (issue 16)."""
 import math
 import resource

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The paper's Euclidean tracker, kept for comparison."""
 import pytest
 

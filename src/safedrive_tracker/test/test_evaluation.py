@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The scoring itself, and the comparison of both methods on the tracker scenarios."""
 import numpy as np
 import pytest

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The default tracker (constant-velocity Kalman filter, Hungarian assignment)."""
 import numpy as np
 import pytest

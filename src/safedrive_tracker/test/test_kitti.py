@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Real data: the lead car of KITTI raw drive 0052 keeps one track id through the drive."""
 from pathlib import Path
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Real tracks: the tracker on KITTI tracking sequence 0003 (144 frames, 9 objects).
 
 The full table (sequences 0000-0010) is `safedrive-eval-tracker --kitti-tracking`; this

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-tracker in its own process over real DDS (loopback); rclpy in this process."""
 from dataclasses import asdict
 from pathlib import Path

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """python -m safedrive_viz.cost [TRACKS] [FRAMES]: CPU time the viz node spends per frame.
 
 Builds the messages of one frame (overlays and markers of TRACKS synthetic tracks, each

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-viz: what Foxglove and RViz draw without custom panels.
 
 In: detections, ranged_objects, tracks, danger (all stamped with their camera image).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """What the viz node draws, as plain data (no ROS): line segments on the image, shapes in
 the vehicle frame, colours by danger D.
 

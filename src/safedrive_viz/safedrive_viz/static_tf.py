@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The camera mount as a TF edge (no rclpy): base_link -> camera optical frame."""
 import numpy as np
 from safedrive_bag_tools.frames import CameraMount, rotation_to_quaternion

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The drawing core: colours, stroke font, boxes and labels, 3D shapes, the mount TF."""
 import math
 
