@@ -2,10 +2,10 @@
 """colcon as a ROS user runs it: `colcon build --symlink-install`, `colcon test` and
 `colcon test-result` in a fresh workspace outside this checkout.
 
-The workspace holds copies (not links) of safedrive_common and safedrive_viz, so the
+The workspace holds copies (not links) of safedrive_common, _viz and _bringup, so the
 packages' own conftest.py files must do the repository conftest's set-up, plus a throwaway
-ament_python package whose only test fails: colcon must run pytest (real counts, not
-unittest's 0) and report the failure. The whole workspace: `make colcon-test`.
+ament_python package with one passing and one failing test: colcon must run pytest (real
+counts, not unittest's 0) and report the failure. The whole workspace: `make colcon-test`.
 """
 import os
 from pathlib import Path
@@ -18,7 +18,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 VENV_BIN = Path(sys.executable).parent
-BUILT = ('safedrive_common', 'safedrive_viz')
+BUILT = ('safedrive_common', 'safedrive_viz', 'safedrive_bringup')
 TESTED = ('safedrive_common',)
 THROWAWAY = 'safedrive_throwaway'
 SUMMARY = re.compile(r'Summary: (\d+) tests?, (\d+) errors?, (\d+) failures?, (\d+) skipped')
@@ -105,6 +105,11 @@ def test_build_installs_through_the_ament_index(workspace):
                 / package).is_file(), package
         assert (install / package / 'share' / package / 'package.xml').is_file(), package
     assert (install / 'safedrive_viz' / 'lib' / 'safedrive_viz' / 'safedrive-viz').is_file()
+    for package in BUILT:       # what graph.yaml and the launch file look up in share/
+        for folder in ('config', 'launch'):
+            for path in sorted((REPO / 'src' / package / folder).glob('*')):
+                assert (install / package / 'share' / package / folder / path.name).is_file(), \
+                    f'{package}/{folder}/{path.name} is not installed (setup.py data_files)'
 
 
 def test_colcon_test_runs_pytest_with_real_counts(workspace):

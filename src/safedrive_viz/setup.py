@@ -1,4 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
+from glob import glob
+
 from setuptools import setup
 
 PACKAGE = 'safedrive_viz'
@@ -10,6 +12,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
+        (f'share/{PACKAGE}/config', glob('config/*.yaml')),
     ],
     install_requires=['setuptools', 'numpy'],
     # colcon test runs pytest only for packages that declare it (else unittest: 0 tests).
