@@ -130,19 +130,40 @@ def test_help_does_not_start_ros(capsys):
     assert 'speed_mps (float, default 3.0, range [0.0, inf], read-only)' in out
 
 
-@pytest.mark.parametrize('executable', NODE_EXECUTABLES)
-def test_help_of_every_node_executable(executable):
+def _console_scripts():
+    """Every console script the packages' setup.py files declare."""
+    import re
+    return sorted(name for setup in SRC.glob('*/setup.py')
+                  for name in re.findall(r"'(safedrive-[a-z0-9-]+) = ", setup.read_text()))
+
+
+def _script(executable):
     path = Path(venv_script(executable))
     if not path.is_file():
         found = shutil.which(executable)
         if found is None:
             pytest.skip(f'{executable} is not installed here')
         path = Path(found)
-    result = subprocess.run([str(path), '--help'], capture_output=True, text=True,
-                            timeout=120)
+    return path
+
+
+@pytest.mark.parametrize('executable', NODE_EXECUTABLES)
+def test_help_of_every_node_executable(executable):
+    result = subprocess.run([str(_script(executable)), '--help'], capture_output=True,
+                            text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith(f'usage: {executable}'), result.stdout[:200]
     assert result.stdout.count('read-only') >= 3, result.stdout
+
+
+def test_every_console_script_has_help():
+    scripts = _console_scripts()
+    assert scripts, f'no console scripts found in {SRC}/*/setup.py'
+    for executable in scripts:
+        result = subprocess.run([str(_script(executable)), '--help'], capture_output=True,
+                                text=True, timeout=120)
+        assert result.returncode == 0, f'{executable} --help: {result.stderr[-2000:]}'
+        assert 'usage' in result.stdout.lower(), f'{executable} --help: {result.stdout[:300]}'
 
 
 class ParameterPeer(RosPeer):
