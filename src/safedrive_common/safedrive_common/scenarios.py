@@ -252,6 +252,62 @@ MEASURED_LABEL_BOX_ERRORS = BandErrors(
     lateral_near_path_rmse_m=0.43,
     source='safedrive-eval-ranging --boxes labels, KITTI tracking 0000-0010 (issue 12)')
 
+
+@dataclass(frozen=True)
+class RangingErrors:
+    """Ranging errors per distance band as `safedrive-eval-ranging` reports them on
+    held-out labels: mean (bias), RMS, robust sigma (1.4826 * MAD) and the share of errors
+    beyond 3 robust sigma, longitudinal and (objects within 5 m of the path) lateral.
+    NoiseModel.from_ranging_errors turns them into bias + Gaussian core + heavy tail."""
+
+    edges_m: tuple
+    longitudinal_bias_m: tuple
+    longitudinal_rms_m: tuple
+    longitudinal_robust_sigma_m: tuple
+    longitudinal_tail_share: tuple
+    lateral_rms_m: tuple
+    lateral_robust_sigma_m: tuple
+    lateral_tail_share: tuple
+    lateral_far_from_path_m: float = 0.70   # objects beyond 5 m of the path (issue 12)
+    source: str = ''
+
+
+# H1 (issue 12), the improved ranging on held-out KITTI tracking labels (sequences 0001,
+# 0003, 0005, 0007, 0009; every labelled object within 50 m): `safedrive-eval-ranging
+# --kitti-tracking ../shared/kitti/tracking/training --sequences 0001 0003 0005 0007 0009`.
+# Bias is measured minus true range. Lateral: objects with abs(y) < 5 m; beyond, issue 12's
+# all-object 0.70 m. Per-object sigma: 66-75 % of errors within 1 sigma beyond 10 m, so
+# ranging's reported sigma is about the robust one.
+MEASURED_RANGING_ERRORS = RangingErrors(
+    edges_m=(0.0, 10.0, 20.0, 30.0, 40.0, 50.0),
+    longitudinal_bias_m=(0.17, -0.40, -0.98, -1.84, -3.08),
+    longitudinal_rms_m=(1.35, 1.49, 2.36, 3.51, 5.77),
+    longitudinal_robust_sigma_m=(0.93, 1.09, 1.77, 2.51, 3.72),
+    longitudinal_tail_share=(0.024, 0.025, 0.029, 0.018, 0.052),
+    lateral_rms_m=(0.96, 0.51, 0.51, 0.45, 0.47),
+    lateral_robust_sigma_m=(0.53, 0.22, 0.21, 0.18, 0.15),
+    lateral_tail_share=(0.04, 0.05, 0.09, 0.12, 0.16),
+    source='safedrive-eval-ranging --kitti-tracking ../shared/kitti/tracking/training '
+           '--sequences 0001 0003 0005 0007 0009 (held out; issue 12, H1)')
+
+# Most of ranging's per-frame error is a per-object bias (class size prior, the object's
+# own height), not white noise (H1). The split is not measured: an assumption. Drawn once
+# per object and run: a relative range error (a wrong size prior scales range and range
+# rate alike, so it leaves the TTC alone) whose sigma is sqrt(share) times the smallest
+# sigma / range of the bands beyond 10 m, and a lateral offset of sqrt(share) times the
+# smallest lateral sigma; the rest of each band's variance is white per frame.
+OBJECT_BIAS_VARIANCE_SHARE = 0.7
+
+
+def tail_scale_for(rms, bias, sigma, share):
+    """Scale of the heavy-tail Gaussian (times sigma) so that a mixture of N(0, sigma)
+    (1 - share) and N(0, scale sigma) (share) plus the bias has the measured RMS."""
+    ratio = (rms ** 2 - bias ** 2) / sigma ** 2
+    if share <= 0.0 or ratio <= 1.0:
+        return 1.0
+    return math.sqrt(max((ratio - 1.0 + share) / share, 1.0))
+
+
 # KITTI camera: no road is visible nearer than about 4.3 m ahead of the bumper (the image's
 # bottom row; issue 12, drive 0052).
 KITTI_NEAR_LIMIT_M = 4.3
@@ -326,6 +382,20 @@ class NoiseModel:
     # Measurements carry the model's sigma (longitudinal_std_m, lateral_std_m), as a
     # ranging node with honest uncertainty reports it (measured(): on; default off: NaN).
     report_std: bool = False
+    # Held-out ranging figures (from_ranging_errors): mean error per band, its own tail
+    # scale per band, lateral core and tail per band; values between band middles are
+    # interpolated (a step at a band edge would read as a jump in range).
+    band_bias_m: tuple = ()
+    band_tail_scale: tuple = ()
+    band_lateral_tail_share: tuple = ()
+    band_lateral_tail_scale: tuple = ()
+    # Share of the core variance drawn once per object (constant over a run), the rest
+    # per frame; 0: all white.
+    object_bias_share: float = 0.0
+    lateral_far_sigma_m: float = math.nan   # objects beyond near_path_m (held-out figures)
+    # Per-object parts (held-out figures): relative range error sigma, lateral offset [m].
+    object_relative_std: float = 0.0
+    object_lateral_offset_std_m: float = 0.0
 
     @classmethod
     def from_band_errors(cls, errors, tail_scale=3.0, **kwargs):
@@ -340,8 +410,42 @@ class NoiseModel:
                    source=errors.source, **kwargs)
 
     @classmethod
+    def from_ranging_errors(cls, errors, **kwargs):
+        lon = tuple(tail_scale_for(r, b, s, p) for r, b, s, p in zip(
+            errors.longitudinal_rms_m, errors.longitudinal_bias_m,
+            errors.longitudinal_robust_sigma_m, errors.longitudinal_tail_share))
+        lat = tuple(tail_scale_for(r, 0.0, s, p) for r, s, p in zip(
+            errors.lateral_rms_m, errors.lateral_robust_sigma_m, errors.lateral_tail_share))
+        kwargs.setdefault('lateral_near_path_sigma_m', math.nan)
+        share = kwargs.get('object_bias_share', 0.0)
+        middles = [0.5 * (a + b) for a, b in zip(errors.edges_m[:-1], errors.edges_m[1:])]
+        relative = min(s / d for s, d in zip(errors.longitudinal_robust_sigma_m, middles)
+                       if d >= 10.0)
+        kwargs.setdefault('object_relative_std', math.sqrt(share) * relative)
+        kwargs.setdefault('object_lateral_offset_std_m',
+                          math.sqrt(share) * min(errors.lateral_robust_sigma_m))
+        return cls(band_edges_m=tuple(errors.edges_m),
+                   band_sigma_m=tuple(errors.longitudinal_robust_sigma_m),
+                   band_tail_share=tuple(errors.longitudinal_tail_share),
+                   band_tail_scale=lon, band_bias_m=tuple(errors.longitudinal_bias_m),
+                   band_lateral_sigma_m=tuple(errors.lateral_robust_sigma_m),
+                   band_lateral_tail_share=tuple(errors.lateral_tail_share),
+                   band_lateral_tail_scale=lat,
+                   lateral_far_sigma_m=errors.lateral_far_from_path_m,
+                   source=errors.source, **kwargs)
+
+    @classmethod
     def measured(cls, **kwargs):
-        """The measured label-box errors, with the KITTI camera's near limit."""
+        """H1's held-out ranging errors, with the KITTI camera's near limit: bias per
+        band, a per-object part (OBJECT_BIAS_VARIANCE_SHARE) and white noise with tails."""
+        kwargs.setdefault('cut_off_m', KITTI_NEAR_LIMIT_M)
+        kwargs.setdefault('report_std', True)
+        kwargs.setdefault('object_bias_share', OBJECT_BIAS_VARIANCE_SHARE)
+        return cls.from_ranging_errors(MEASURED_RANGING_ERRORS, **kwargs)
+
+    @classmethod
+    def label_boxes(cls, **kwargs):
+        """Issue 12's label-box errors before its fixes (white, the first suite's)."""
         kwargs.setdefault('cut_off_m', KITTI_NEAR_LIMIT_M)
         kwargs.setdefault('report_std', True)
         return cls.from_band_errors(MEASURED_LABEL_BOX_ERRORS, **kwargs)
@@ -360,24 +464,58 @@ class NoiseModel:
         last = 0.5 * (self.band_edges_m[-2] + self.band_edges_m[-1])
         return max(distance_m / last, 1.0) ** 2 if distance_m > self.band_edges_m[-1] else 1.0
 
+    @property
+    def smooth(self):
+        """Held-out figures: interpolated between band middles, bias per band."""
+        return len(self.band_bias_m) > 0
+
+    def _between(self, values, distance_m):
+        """A band figure at this distance, linear between the band middles."""
+        edges = np.asarray(self.band_edges_m, float)
+        return float(np.interp(distance_m, 0.5 * (edges[:-1] + edges[1:]), values))
+
     def longitudinal_core_std_m(self, distance_m):
         """Sigma of the Gaussian core (the whole noise for the k * d^2 law) [m]."""
         if not self.banded:
             return self.longitudinal_std_per_m2 * np.square(distance_m)
+        if self.smooth:
+            return self._between(self.band_sigma_m, distance_m) * self._far_factor(distance_m)
         return self.band_sigma_m[self._band(distance_m)] * self._far_factor(distance_m)
+
+    def longitudinal_object_std_m(self, distance_m):
+        """Sigma of the per-object part of the range error at this distance [m]."""
+        return min(self.object_relative_std * distance_m,
+                   float(self.longitudinal_core_std_m(distance_m)))
+
+    def longitudinal_white_std_m(self, distance_m):
+        """Sigma of the per-frame part of the core [m] (what hides a change of motion)."""
+        core = float(self.longitudinal_core_std_m(distance_m))
+        return math.sqrt(max(core ** 2 - self.longitudinal_object_std_m(distance_m) ** 2,
+                             0.0))
+
+    def bias_m(self, distance_m):
+        """Mean error (measured minus true) at this distance [m]."""
+        return self._between(self.band_bias_m, distance_m) if self.smooth else 0.0
 
     def tail_share(self, distance_m):
         return self.band_tail_share[self._band(distance_m)] if self.banded else 0.0
+
+    def tail_scale_at(self, distance_m):
+        if self.band_tail_scale:
+            return self.band_tail_scale[self._band(distance_m)]
+        return self.tail_scale
 
     def longitudinal_std_m(self, distance_m):
         """RMS longitudinal error at this distance (core and tail together) [m]."""
         if not self.banded:
             return self.longitudinal_std_per_m2 * np.square(distance_m)
         p = self.tail_share(distance_m)
-        return self.longitudinal_core_std_m(distance_m) * math.sqrt(
-            1.0 - p + p * self.tail_scale ** 2)
+        return float(math.sqrt(self.longitudinal_core_std_m(distance_m) ** 2 * (
+            1.0 - p + p * self.tail_scale_at(distance_m) ** 2) + self.bias_m(distance_m) ** 2))
 
     def lateral_std_m(self, distance_m):
+        if self.smooth:
+            return self._between(self.band_lateral_sigma_m, distance_m)
         if self.banded:
             return self.band_lateral_sigma_m[self._band(distance_m)]
         return np.interp(distance_m, [self.near_m, self.far_m],
@@ -388,7 +526,23 @@ class NoiseModel:
         if self.banded and math.isfinite(self.lateral_near_path_sigma_m) \
                 and abs(lateral_m) < self.near_path_m:
             return self.lateral_near_path_sigma_m
+        if math.isfinite(self.lateral_far_sigma_m) and abs(lateral_m) >= self.near_path_m:
+            return self.lateral_far_sigma_m
         return float(self.lateral_std_m(distance_m))
+
+    def draw_lateral_error_m(self, distance_m, lateral_m, rng, object_z=0.0):
+        """Lateral error: per-object part (object_z, N(0, 1) per object) and white part,
+        the white part with the band's tail (held-out figures near the path)."""
+        sigma = self.object_lateral_std_m(distance_m, lateral_m)
+        if not self.smooth:
+            return float(rng.normal(0.0, sigma))
+        own = min(self.object_lateral_offset_std_m, sigma)
+        band = self._band(distance_m)
+        white = math.sqrt(sigma ** 2 - own ** 2)
+        near = abs(lateral_m) < self.near_path_m
+        if near and rng.random() < self.band_lateral_tail_share[band]:
+            white = sigma * self.band_lateral_tail_scale[band]
+        return float(object_z * own + rng.normal(0.0, white))
 
     def band_figures(self, distance_m, threshold_m=2.0):
         """(RMSE, share beyond threshold_m) the model gives at this distance."""
@@ -408,13 +562,26 @@ class NoiseModel:
             return self.whole_near_sigma_m
         return float(self.longitudinal_std_m(distance_m))
 
-    def draw_longitudinal_error_m(self, distance_m, rng):
+    def reported_std_m(self, distance_m):
+        """The longitudinal sigma a measurement carries: held-out figures, the robust
+        (core) sigma, as ranging's per-object sigma (66-75 % within 1 sigma); else the
+        RMS. Lateral: the robust sigma too (as drawn)."""
+        if self.smooth:
+            return float(self.longitudinal_core_std_m(distance_m))
+        return self.object_std_m(distance_m)
+
+    def draw_longitudinal_error_m(self, distance_m, rng, object_z=0.0):
+        """Bias + per-object part (object_z: N(0, 1), drawn once per object) + white
+        part (with the heavy tail)."""
         if self.whole_near(distance_m):
             return float(rng.normal(0.0, self.whole_near_sigma_m))
-        sigma = self.longitudinal_core_std_m(distance_m)
+        core = float(self.longitudinal_core_std_m(distance_m))
+        sigma = self.longitudinal_white_std_m(distance_m)
         if self.banded and rng.random() < self.tail_share(distance_m):
-            sigma = sigma * self.tail_scale
-        return float(rng.normal(0.0, sigma))
+            sigma = core * self.tail_scale_at(distance_m)
+        # The per-object part is a relative error: range and range rate scale alike.
+        own = self.longitudinal_object_std_m(distance_m)
+        return float(self.bias_m(distance_m) + object_z * own + rng.normal(0.0, sigma))
 
     def in_view(self, truth):
         if truth.longitudinal_m <= 0.0:
@@ -425,22 +592,34 @@ class NoiseModel:
             <= self.half_fov_deg
 
 
-def measure_frame(frame, noise, rng):
-    """Noisy measurements of one frame's visible, detected objects."""
+def measure_frame(frame, noise, rng, object_errors=None):
+    """Noisy measurements of one frame's visible, detected objects.
+
+    `object_errors`: {track_id: (z_longitudinal, z_lateral)}, the per-object error draws
+    (N(0, 1)) kept over a run (`measure` keeps them); filled here for new objects. None:
+    per-frame errors only (object_bias_share must be 0 then to mean anything).
+    """
     measurements = []
     for truth in frame.objects:
         if not truth.visible or not noise.in_view(truth) or rng.random() < noise.miss_probability:
             continue
+        z = (0.0, 0.0)
+        if object_errors is not None and noise.object_bias_share > 0.0:
+            if truth.track_id not in object_errors:
+                object_errors[truth.track_id] = tuple(rng.normal(0.0, 1.0, 2))
+            z = object_errors[truth.track_id]
         distance = math.hypot(truth.longitudinal_m, truth.lateral_m)
-        longitudinal = truth.longitudinal_m + noise.draw_longitudinal_error_m(distance, rng)
+        longitudinal = truth.longitudinal_m + noise.draw_longitudinal_error_m(distance, rng,
+                                                                              z[0])
         lateral_std = noise.object_lateral_std_m(distance, truth.lateral_m)
-        lateral = truth.lateral_m + rng.normal(0.0, lateral_std)
+        lateral = truth.lateral_m + noise.draw_lateral_error_m(distance, truth.lateral_m, rng,
+                                                               z[1])
         status = STATUS_OK
         if truth.longitudinal_m < noise.cut_off_m:
             status = STATUS_CUT_OFF_BOTTOM      # size cues; the contact row is not seen
             if not noise.banded:                # the k * d^2 law: its old upper bound
                 longitudinal = noise.cut_off_m
-        std = (noise.object_std_m(distance), lateral_std) \
+        std = (noise.reported_std_m(distance), lateral_std) \
             if noise.report_std else (math.nan, math.nan)
         measurements.append(Measurement(
             class_name=truth.class_name, longitudinal_m=float(max(longitudinal, 0.0)),
@@ -451,8 +630,10 @@ def measure_frame(frame, noise, rng):
 
 
 def measure(scenario, noise, rng):
-    """Per frame, the measurements of the visible objects (noisy, with random misses)."""
-    return [measure_frame(frame, noise, rng) for frame in scenario.frames]
+    """Per frame, the measurements of the visible objects (noisy, with random misses);
+    per-object errors are drawn once per actor and kept over the run."""
+    object_errors = {}
+    return [measure_frame(frame, noise, rng, object_errors) for frame in scenario.frames]
 
 
 # The tracker scenarios (issue 5). Speeds in m/s; 50 km/h = 13.89 m/s.

@@ -1,4 +1,6 @@
 """The scenario generator: kinematics, collisions, occlusion and the measurement model."""
+import math
+
 import numpy as np
 import pytest
 
@@ -150,9 +152,9 @@ def test_pedestrians_really_cross_each_other():
     assert crossing.t_s == pytest.approx(scenario.events['crossing_s'], abs=0.06)
 
 
-def test_measured_model_reproduces_both_figures_of_every_band():
+def test_label_box_model_reproduces_both_figures_of_every_band():
     errors = scenarios.MEASURED_LABEL_BOX_ERRORS
-    noise = NoiseModel.measured()
+    noise = NoiseModel.label_boxes()
     assert 'safedrive-eval-ranging' in noise.source
     edges = errors.edges_m
     for i, (rmse, share) in enumerate(zip(errors.longitudinal_rmse_m,
@@ -168,18 +170,53 @@ def test_measured_model_reproduces_both_figures_of_every_band():
     assert noise.longitudinal_std_m(90.0) == pytest.approx(4.0 * 4.81)
 
 
-def test_measured_draws_match_the_table():
+def test_measured_model_reproduces_the_held_out_figures_of_every_band():
+    errors = scenarios.MEASURED_RANGING_ERRORS
     noise = NoiseModel.measured(miss_probability=0.0)
-    frame = scenarios.Frame(0.0, 0.0, [scenarios.ObjectTruth(1, 'Car', 25.0, 0.0, 0.0, 0.0)])
-    rng = np.random.default_rng(6)
-    measured = [measure_frame(frame, noise, rng)[0] for _ in range(20000)]
-    errors = np.array([m.longitudinal_m - 25.0 for m in measured])
-    assert np.sqrt(np.mean(errors ** 2)) == pytest.approx(2.26, rel=0.04)
-    assert np.mean(np.abs(errors) > 2.0) == pytest.approx(0.32, abs=0.015)
-    assert measured[0].longitudinal_std_m == pytest.approx(2.26)     # honest sigma
-    assert measured[0].lateral_std_m == pytest.approx(0.43)     # within 5 m of the path
+    assert '--kitti-tracking' in noise.source and noise.object_bias_share > 0.5
+    for i in range(5):
+        middle = 5.0 + 10.0 * i
+        frame = scenarios.Frame(0.0, 0.0, [scenarios.ObjectTruth(1, 'Car', middle, 0.0, 0.0,
+                                                                 0.0)])
+        rng = np.random.default_rng(i)
+        # A new object per draw (fresh per-object errors), as over many objects.
+        measured = [measure_frame(frame, noise, rng, {})[0] for _ in range(20000)]
+        errors_m = np.array([m.longitudinal_m - middle for m in measured])
+        lateral = np.array([m.lateral_m for m in measured])
+        assert np.mean(errors_m) == pytest.approx(errors.longitudinal_bias_m[i], abs=0.08)
+        # (0-10 m: ranges clipped at 0 cut the far tail's negative side)
+        assert np.sqrt(np.mean(errors_m ** 2)) == pytest.approx(
+            errors.longitudinal_rms_m[i], rel=0.1 if i == 0 else 0.06)
+        robust = 1.4826 * np.median(np.abs(errors_m - np.median(errors_m)))
+        assert robust == pytest.approx(errors.longitudinal_robust_sigma_m[i], rel=0.06)
+        assert np.sqrt(np.mean(lateral ** 2)) == pytest.approx(errors.lateral_rms_m[i],
+                                                               rel=0.1)
+        # Ranging reports the robust sigma (66-75 % within 1 sigma beyond 10 m).
+        assert measured[0].longitudinal_std_m == pytest.approx(
+            errors.longitudinal_robust_sigma_m[i])
+        assert measured[0].lateral_std_m == pytest.approx(errors.lateral_robust_sigma_m[i])
     assert noise.object_lateral_std_m(25.0, 6.0) == pytest.approx(0.70)
-    assert measured[0].width_m == pytest.approx(1.8)
+
+
+def test_per_object_error_is_constant_over_a_run():
+    noise = NoiseModel.measured(miss_probability=0.0)
+    car = Actor(1, 'Car', x=Axis(25.0), y=0.0)
+    scenario = simulate('parked', [car], Axis(0.0), duration_s=20.0)
+    # Per object: a relative range error (sqrt(0.7) * 1.77 m / 25 m: the smallest sigma /
+    # range beyond 10 m) and a lateral offset (sqrt(0.7) * 0.15 m); the rest is white.
+    own = noise.longitudinal_object_std_m(25.0)
+    assert own == pytest.approx(math.sqrt(0.7) * 1.77)
+    assert noise.longitudinal_white_std_m(25.0) == pytest.approx(math.sqrt(1.77 ** 2 - own ** 2))
+    means = []
+    for seed in range(40):
+        ranges = np.array([f[0].longitudinal_m for f in measure(
+            scenario, noise, np.random.default_rng(seed))]) - 25.0
+        means.append(np.mean(ranges) - noise.bias_m(25.0))
+        # Within a run the scatter is the white part only (plus tails) ...
+        white = 1.4826 * np.median(np.abs(ranges - np.median(ranges)))
+        assert white == pytest.approx(noise.longitudinal_white_std_m(25.0), rel=0.25)
+    # ... and the run's mean error varies from seed to seed by the per-object part.
+    assert np.std(means) == pytest.approx(own, rel=0.3)
 
 
 def test_heavy_tail_fit_falls_back_to_a_gaussian():
@@ -195,4 +232,4 @@ def test_measured_near_limit_gives_cut_off_status_with_a_size_cue_distance():
     rng = np.random.default_rng(7)
     values = [measure_frame(frame, noise, rng)[0] for _ in range(200)]
     assert all(m.status == scenarios.STATUS_CUT_OFF_BOTTOM for m in values)
-    assert np.std([m.longitudinal_m for m in values]) > 0.5     # a noisy estimate, no bound
+    assert np.std([m.longitudinal_m for m in values]) > 0.3     # a noisy estimate, no bound

@@ -116,6 +116,18 @@ class DangerConfig:
         1.5, 'default: closing speed and acceleration are also fitted to the ranges measured '
         'over this window [s] (each with its reported sigma); the estimate with the smaller '
         'sigma is used', 'this project')
+    onset_window_s: float = _param(
+        3.0, 'default: a braking onset is searched in the ranges of this window [s] (a matched '
+        'filter: constant speed, then constant deceleration from the onset); 0 disables',
+        'this project: scenario suite (synthetic), README')
+    onset_sigma: float = _param(
+        3.5, 'default: the onset fit counts only when its deceleration exceeds this many '
+        'sigma (the search over onsets finds about 2.5 sigma by chance on a steady lead)',
+        'this project: scenario suite (synthetic), README')
+    range_fit_min_noise_share: float = _param(
+        0.25, 'default: the onset fit scales the reported range variance by its own reduced '
+        'chi^2 (the per-frame part; a per-object bias goes into the intercept), at least by '
+        'this share; 1 disables', 'this project: scenario suite (synthetic), README')
     acceleration_noise_floor_mps2: float = _param(
         0.2, 'default: lowest sigma assumed for the closing acceleration [m/s^2]',
         'this project')
@@ -230,6 +242,10 @@ class DangerConfig:
         require(self.eba_deceleration_mps2 > 0.0, 'eba_deceleration_mps2', '> 0')
         require(self.acceleration_window_s > 0.0, 'acceleration_window_s', '> 0')
         require(self.range_fit_window_s > 0.0, 'range_fit_window_s', '> 0')
+        require(self.onset_window_s >= 0.0, 'onset_window_s', '>= 0')
+        require(self.onset_sigma > 0.0, 'onset_sigma', '> 0')
+        require(0.0 < self.range_fit_min_noise_share <= 1.0, 'range_fit_min_noise_share',
+                'in (0, 1]')
         sigma = self.level_confidence_sigma
         require(len(sigma) == 4 and all(0.0 <= a <= b for a, b in zip(sigma, sigma[1:])),
                 'level_confidence_sigma', '4 non-decreasing values >= 0 (levels 1-3, EBA)')

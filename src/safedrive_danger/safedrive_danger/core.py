@@ -36,7 +36,10 @@ class DangerEvaluator:
         self._acceleration = ClosingAcceleration(
             config.acceleration_window_s, config.acceleration_noise_floor_mps2,
             config.acceleration_limit_mps2)
-        self._range_fit = RangeFit(config.range_fit_window_s)
+        self._range_fit = RangeFit(config.range_fit_window_s,
+                                   onset_window_s=config.onset_window_s,
+                                   onset_sigma=config.onset_sigma,
+                                   min_noise_share=config.range_fit_min_noise_share)
         self._crossing_frames = {}     # track id -> [frames with a significant lateral speed]
         self._hysteresis = LevelHysteresis(config.min_on_time_s, config.hysteresis_danger)
         self._last_stamp_s = None

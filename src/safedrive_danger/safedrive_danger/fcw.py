@@ -246,10 +246,14 @@ def kinematics(obj, accel, config, fit=None, crossing_frames=None):
     if fit is not None:
         gap = combine(gap, (fit.gap_m, fit.gap_std_m))
         closing = combine(closing, (fit.closing_mps, fit.closing_std_mps), union=False)
-        if math.isfinite(accel[1]):      # not on a track too young for the tracked one
-            limit = config.acceleration_limit_mps2
-            accel = combine(accel, (max(min(fit.accel_mps2, limit), -limit),
-                                    fit.accel_std_mps2), union=False)
+        limit = config.acceleration_limit_mps2
+        fitted_accel = (max(min(fit.accel_mps2, limit), -limit), fit.accel_std_mps2)
+        if math.isfinite(fit.onset_s):
+            # A braking onset beyond onset_sigma (the matched filter): its deceleration,
+            # which the tracked closing speed (a constant-velocity filter) only lags behind.
+            accel = fitted_accel
+        elif math.isfinite(accel[1]):      # not on a track too young for the tracked one
+            accel = combine(accel, fitted_accel, union=False)
         lateral = combine(lateral, (fit.lateral_m, fit.lateral_std_m))
         lateral_speed = combine(lateral_speed, (fit.lateral_speed_mps,
                                                 fit.lateral_speed_std_mps), union=False)

@@ -75,15 +75,30 @@ class RangeFit:
     test. Points off the first fit by more than `outlier_sigma` are dropped once (heavy-
     tailed ranging errors). The lateral positions (with their sigma) get a straight line:
     the lateral velocity and its sigma. Measurements without a sigma are not used.
+
+    Braking onset (a matched filter): over the longer `onset_window_s` the ranges are also
+    fitted with x = x0 - c t - a (t - t0)^2 / 2 after an onset t0 (constant speed before),
+    for every frame time t0 of the window; the t0 with the largest a / sigma_a wins. The
+    search over onsets finds a large a / sigma_a by chance on a steady lead, so the result
+    counts only beyond `onset_sigma`; then its a, sigma_a and closing speed now are the
+    estimate (RangeFitResult.onset_s set). A per-object range bias, constant over the run,
+    goes into x0 and hides nothing; so the fits' sigma is scaled by the scatter of their
+    own residuals (reduced chi^2, at least `min_noise_share` of the reported variance),
+    which measures the per-frame part of the reported sigma.
     """
 
     def __init__(self, window_s, min_points=6, min_span_s=0.6, model_sigma=2.0,
-                 outlier_sigma=3.0):
+                 outlier_sigma=3.0, onset_window_s=0.0, onset_sigma=3.0,
+                 min_noise_share=1.0, onset_min_after_s=0.3):
         self.window_s = window_s
         self.min_points = min_points
         self.min_span_s = min_span_s
         self.model_sigma = model_sigma
         self.outlier_sigma = outlier_sigma
+        self.onset_window_s = onset_window_s       # 0: no onset search
+        self.onset_sigma = onset_sigma
+        self.min_noise_share = min_noise_share     # 1: the reported sigma as it is
+        self.onset_min_after_s = onset_min_after_s
         self._tracks = {}
 
     def reset(self):
@@ -100,10 +115,62 @@ class RangeFit:
             history = self._tracks.setdefault(track_id, deque())
             if sample is not None:
                 history.append((stamp_s,) + tuple(sample))
-            while history and history[0][0] < stamp_s - self.window_s - 1e-6:
+            keep_s = max(self.window_s, self.onset_window_s)
+            while history and history[0][0] < stamp_s - keep_s - 1e-6:
                 history.popleft()
-            result[track_id] = self._fit(history, stamp_s)
+            recent = [h for h in history if h[0] >= stamp_s - self.window_s - 1e-6]
+            fit = self._fit(recent, stamp_s)
+            if fit is not None and self.onset_window_s > 0.0:
+                onset = self._onset(history, stamp_s)
+                if onset is not None:
+                    fit.onset_s, fit.accel_mps2, fit.accel_std_mps2, closing = onset
+                    fit.closing_mps, fit.closing_std_mps = closing
+            result[track_id] = fit
         return result
+
+    def _noise_scale(self, residual, sigma, parameters):
+        """sqrt(reduced chi^2) of a fit, at least sqrt(min_noise_share); 1 when off."""
+        dof = len(residual) - parameters
+        if self.min_noise_share >= 1.0 or dof < 4:
+            return 1.0
+        chi2 = float(np.sum((residual / sigma) ** 2)) / dof
+        return math.sqrt(min(max(chi2, self.min_noise_share), 1.0 / self.min_noise_share))
+
+    def _onset(self, history, stamp_s):
+        """(onset time rel. now, a, sigma_a, (closing now, sigma)) of the best braking
+        onset, or None when none is beyond onset_sigma."""
+        if len(history) < 2 * self.min_points:
+            return None
+        t, x, sigma = (np.array(v, float) for v in list(zip(*history))[:3])
+        t = t - stamp_s
+        line = _weighted_fit(t, x, sigma, 2)
+        if line is None:
+            return None
+        residual = x - np.polyval(line[0][::-1], t)
+        keep = np.abs(residual) <= self.outlier_sigma * sigma * self._noise_scale(
+            residual, sigma, 2)
+        t, x, sigma = t[keep], x[keep], sigma[keep]
+        best = None
+        for t0 in t[(t <= -self.onset_min_after_s + 1e-6) & (t > t.min() + 0.3)]:
+            after = np.maximum(t - t0, 0.0)
+            design = np.column_stack([np.ones_like(t), t, -0.5 * after ** 2]) / sigma[:, None]
+            normal = design.T @ design
+            if np.linalg.cond(normal) > 1e12:
+                continue
+            cov = np.linalg.inv(normal)
+            coef = cov @ design.T @ (x / sigma)
+            model = np.column_stack([np.ones_like(t), t, -0.5 * after ** 2]) @ coef
+            cov = cov * self._noise_scale(x - model, sigma, 3) ** 2
+            z = coef[2] / math.sqrt(cov[2, 2])
+            if best is None or z > best[0]:
+                best = (z, t0, coef, cov)
+        if best is None or best[0] < self.onset_sigma:
+            return None
+        _, t0, coef, cov = best
+        # Closing now: -(dx/dt at 0) = -(c1 + a t0) with t0 < 0.
+        grad = np.array([0.0, -1.0, -t0])
+        closing = (float(-(coef[1] + coef[2] * t0)), float(math.sqrt(grad @ cov @ grad)))
+        return float(t0), float(coef[2]), float(math.sqrt(cov[2, 2])), closing
 
     def _fit(self, history, stamp_s):
         if len(history) < self.min_points or history[-1][0] - history[0][0] < self.min_span_s:
@@ -113,6 +180,13 @@ class RangeFit:
         lateral = None
         if np.all(np.isfinite(y_sigma)) and np.all(y_sigma > 0.0):
             lateral = _weighted_fit(t, y, y_sigma, 2)
+            if lateral is not None:
+                # Lateral errors are heavy-tailed too (held-out: 4-16 % beyond 3 sigma):
+                # drop the points off the line by more than outlier_sigma, once.
+                inside = np.abs(y - np.polyval(lateral[0][::-1], t)) \
+                    <= self.outlier_sigma * y_sigma
+                if self.min_points <= inside.sum() < len(t):
+                    lateral = _weighted_fit(t[inside], y[inside], y_sigma[inside], 2)
         keep = np.ones(len(t), bool)
         for _ in range(2):
             fit = _weighted_fit(t[keep], x[keep], sigma[keep], 3)
@@ -158,6 +232,7 @@ class RangeFitResult:
     lateral_std_m: float
     lateral_speed_mps: float
     lateral_speed_std_mps: float
+    onset_s: float = math.nan     # braking onset found (rel. now, < 0); nan: none
 
 
 def _weighted_fit(t, x, sigma, terms):

@@ -1,9 +1,11 @@
 """safedrive-danger-scenarios: the scenario suite, one table per profile.
 
 Every scenario runs with `--seeds` noise draws of the measured ranging noise model
-(safedrive_common.scenarios.NoiseModel.measured(): per-band sigma and heavy tail of the
-label-box errors, 0.70 m lateral, 5 % missed detections, 4.3 m near limit) or, with
-`--noise quadratic`, the old 0.001 d^2 law; both profiles see the same tracks. Per
+(safedrive_common.scenarios.NoiseModel.measured(): per-band bias, robust sigma split into
+a per-object and a per-frame part, heavy tail, of the held-out ranging errors; 5 % missed
+detections, 4.3 m near limit), with `--noise label-boxes` issue 12's white label-box
+errors, or with `--noise quadratic` the old 0.001 d^2 law; both profiles see the same
+tracks. Per
 scenario and profile the table gives the worst case over the seeds (median in brackets
 where it helps) and whether the default profile's targets (targets.py) hold.
 """
@@ -113,14 +115,17 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--seeds', type=int, default=20, help='noise draws per scenario')
     parser.add_argument('--first-seed', type=int, default=0)
-    parser.add_argument('--noise', choices=('measured', 'quadratic'), default='measured',
-                        help='ranging noise: the measured label-box errors (default) or the '
-                        'old 0.001 d^2 law')
+    parser.add_argument('--noise', choices=('measured', 'label-boxes', 'quadratic'),
+                        default='measured',
+                        help='ranging noise: the held-out ranging errors (default), issue '
+                        "12's white label-box errors before its fixes, or the old 0.001 d^2 "
+                        'law')
     parser.add_argument('--out', type=Path, help='also write the tables to this file (.md)')
     args = parser.parse_args(argv)
     started = time.monotonic()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    noise = default_noise() if args.noise == 'measured' else NoiseModel()
+    noise = {'measured': default_noise, 'label-boxes': NoiseModel.label_boxes,
+             'quadratic': NoiseModel}[args.noise]()
     tables, failures = build_report(seeds, noise=noise)
     source = noise.source or 'sigma = 0.001 d^2, lateral 0.1-0.2 m'
     lines = [f'Danger scenario suite: {args.seeds} noise seeds per scenario, 10 Hz, '

@@ -82,8 +82,10 @@ def braking_snr(spec, noise, window_s=None, rate_hz=10.0):
     The braking moves the target 0.5 a t^2 away from its constant-speed path; the best
     test (a matched filter that even knows the onset time) over the frames in the window
     has a signal-to-noise ratio of 0.5 a sqrt(sum t_k^4) / sigma(d), with sigma(d) the
-    RMS range noise at the headway d. Below about 3 no detector separates braking from
-    noise without also firing on a steady lead car.
+    per-frame (white) range noise at the headway d: a per-object bias, constant over the
+    run, moves the path before and after the onset alike and hides nothing (tails are
+    rejected as outliers). Below about 3 no detector separates braking from noise without
+    also firing on a steady lead car.
     """
     if window_s is None:
         window_s = latest_warning_after_onset_s(spec)
@@ -94,4 +96,4 @@ def braking_snr(spec, noise, window_s=None, rate_hz=10.0):
     if not times:
         return 0.0
     signal = 0.5 * deceleration * math.sqrt(sum(t ** 4 for t in times))
-    return signal / float(noise.longitudinal_std_m(headway))
+    return signal / float(noise.longitudinal_white_std_m(headway))

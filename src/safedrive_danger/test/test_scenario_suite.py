@@ -1,11 +1,12 @@
 """Closed-loop suite: truth -> measured ranging noise -> kalman tracker -> danger.
 
 The default profile's targets (issues 6 and 14) are asserted on every noise seed (3 here;
-`safedrive-danger-scenarios --seeds 20` for the README). A target that the ranging noise
-puts out of reach is an expected failure whose reason is the arithmetic
-(targets.braking_snr, strict: should it start to pass, the test says so). The other known
-misses are listed in KNOWN_MISSES with their cause (README); non-strict, as a few seeds
-may meet them.
+`safedrive-danger-scenarios --seeds 20` for the README). The suite is deterministic (fixed
+seeds), so every expected failure is strict: a target that the ranging noise puts out of
+reach (targets.braking_snr below SNR_NEEDED) and still fails on these seeds, or a known
+miss (KNOWN_MISSES, cause in the README). Should one start to pass, the test says so and
+its mark goes; a low-SNR target the test seeds meet anyway is in MET_DESPITE_LOW_SNR and
+asserted as any other.
 """
 from collections import defaultdict
 import math
@@ -25,37 +26,39 @@ SPECS = ncap.all_scenarios()
 NOISE = default_noise()
 SNR_NEEDED = 3.0
 
-# Misses that are not out of reach by the SNR arithmetic (20 seeds); causes in the README.
-_LEAD = ('the deceleration is found later than the best-case test could (range fit and '
-         'velocity differences on 2-5 m white range noise)')
+# Misses that are not out of reach by the SNR arithmetic and fail on the test seeds;
+# causes in the README (20 seeds).
+_SPLIT = ('the tracker splits the track of the braking lead (heavy-tailed ranges against a '
+          'constant-velocity filter); the new track has too short a history for the onset '
+          'fit and a velocity sigma above max_velocity_std_mps')
 _CROSS = 'crossing tracks split in the tracker; a new track waits 10 frames (0052 rule)'
 KNOWN_MISSES = {
     ('CCRs 10 km/h', 'EBA before impact'): 'closing 2.8 m/s; the last 4.3 m are below '
-    'the image (size-cue ranges, 1.58 m noise)',
+    'the image (size-cue ranges): EBA needs the closing speed at 2 sigma',
     ('CCRm 30 km/h', 'EBA before impact'): 'closing 2.8 m/s, as CCRs 10 km/h',
-    ('CCRb -2 m/s2 12 m', 'EBA before impact'): 'closing speed builds up inside the near '
-    'limit (1.58 m noise)',
-    ('CCRb -6 m/s2 12 m', 'EBA before impact'): 'as at -2 m/s2',
-    ('NHTSA stopped lead, ego 72 km/h', 'first warning at TTC >= 2.1 s'): 'closing speed '
-    'at 42 m (3.6-4.8 m range noise) uncertain by 3-4 m/s',
-    ('NHTSA decelerating lead, both 72 km/h, 30 m, -0.3 g',
-     'first warning >= 2.4 s before impact'): _LEAD,
-    ('lead brakes -4 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LEAD,
-    ('lead brakes -4 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LEAD,
-    ('lead brakes -6 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LEAD,
-    ('lead brakes -8 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LEAD,
-    ('pedestrian 5 km/h, ego 30 km/h', 'EBA before impact'): 'in the path at 2 sigma only '
-    'in the last few frames',
-    ('pedestrian 5 km/h, ego 50 km/h', 'EBA before impact'): 'as at 30 km/h',
-    ('pedestrian 5 km/h, ego 50 km/h', 'first warning >= 1.5 s before crossing point'):
-    'crossing needs 3 sigma of lateral speed over 3 frames',
+    ('NHTSA stopped lead, ego 72 km/h', 'first warning at TTC >= 2.1 s'): 'the lead is '
+    'seen at 40-80 m, where range bias and white noise (1.4-2.6 m) leave the closing '
+    'speed of a young track uncertain by several m/s',
+    ('lead brakes -4 m/s2, 20 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
+    ('lead brakes -4 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
+    ('lead brakes -6 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
+    ('lead brakes -8 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
+    ('lead brakes -4 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
+    ('lead brakes -6 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
+    ('lead brakes -8 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
     ('cyclist 15 km/h, ego 30 km/h', 'EBA before impact'): _CROSS,
-    ('cyclist 15 km/h, ego 50 km/h', 'EBA before impact'): _CROSS,
     ('cyclist 15 km/h, ego 30 km/h', 'first warning >= 1.5 s before crossing point'): _CROSS,
-    ('cyclist 15 km/h, ego 50 km/h', 'first warning >= 1.5 s before crossing point'): _CROSS,
-    ('creeping queue, 3 m, 5 km/h', 'no EBA, nothing above level 1'): 'two size-cue ranges '
-    '3 m short in a row (1.58 m white noise below the near limit) put the car at 0.3 m',
 }
+
+
+# Low-SNR targets that the test seeds meet all the same (worst of 20 seeds: README).
+MET_DESPITE_LOW_SNR = set()
+
+
+def test_mark_lists_name_real_targets():
+    names = {(spec.name, name) for spec in SPECS for name, _ in targets(spec)}
+    assert set(KNOWN_MISSES) <= names and MET_DESPITE_LOW_SNR <= names
+    assert not set(KNOWN_MISSES) & MET_DESPITE_LOW_SNR
 
 
 @pytest.fixture(scope='module')
@@ -83,14 +86,13 @@ def target_cases():
     for spec in SPECS:
         for name, check in targets(spec):
             marks = []
-            if _out_of_reach(spec, name):
-                # Far out of reach (SNR < 1): strict; between 1 and 3 a lucky seed may pass.
-                marks.append(pytest.mark.xfail(strict=braking_snr(spec, NOISE) < 1.0, reason=(
+            if _out_of_reach(spec, name) and (spec.name, name) not in MET_DESPITE_LOW_SNR:
+                marks.append(pytest.mark.xfail(strict=True, reason=(
                     f'{spec.name}: within {latest_warning_after_onset_s(spec):.2f} s of the '
                     'onset the braking moves the target by less than the range noise: '
                     f'best-case SNR {braking_snr(spec, NOISE):.2f} < {SNR_NEEDED} (README)')))
             elif (spec.name, name) in KNOWN_MISSES:
-                marks.append(pytest.mark.xfail(strict=False,
+                marks.append(pytest.mark.xfail(strict=True,
                                                reason=KNOWN_MISSES[spec.name, name]))
             yield pytest.param(spec, name, check, marks=marks, id=f'{spec.name}: {name}')
 
@@ -140,12 +142,16 @@ def test_paper_profile_cannot_warn_at_10_kmh_before_the_last_metres():
 
 
 def test_braking_snr_arithmetic():
-    # CCRb 12 m: sigma = RMS of the 10-20 m band, 1.29 m; 6 frames in 0.6 s:
-    # sqrt(sum t^4) = sqrt(0.2275) = 0.477 s^2; -6 m/s^2: 0.5 * 6 * 0.477 / 1.29 = 1.11.
+    # CCRb 12 m: sigma = the white part of the range noise at 12 m: core 0.93 + 0.016 * 7
+    # = 1.042 m (between the 0-10 and 10-20 m band middles), less the per-object part
+    # 0.0592 * 12 = 0.711 m: sqrt(1.042^2 - 0.711^2) = 0.762 m; 6 frames in 0.6 s:
+    # sqrt(sum t^4) = sqrt(0.2275) = 0.477 s^2; -6 m/s^2: 0.5 * 6 * 0.477 / 0.762 = 1.88.
     spec = ncap.ccrb(6.0, 12.0)
-    assert braking_snr(spec, NOISE) == pytest.approx(0.5 * 6.0 * math.sqrt(0.2275) / 1.29,
+    white = NOISE.longitudinal_white_std_m(12.0)
+    assert white == pytest.approx(math.sqrt(1.042 ** 2 - (0.05924 * 12.0) ** 2), rel=1e-3)
+    assert braking_snr(spec, NOISE) == pytest.approx(0.5 * 6.0 * math.sqrt(0.2275) / white,
                                                      rel=1e-6)
-    # The old quadratic law: sigma(12 m) = 0.144 m.
+    # The old quadratic law (all white): sigma(12 m) = 0.144 m.
     assert braking_snr(spec, NoiseModel()) == pytest.approx(
         0.5 * 6.0 * math.sqrt(0.2275) / 0.144, rel=1e-6)
     # 50 km/h lead at -6 m/s^2 from 30 m: impact 3.32 s after the onset, so a warning
