@@ -35,7 +35,7 @@
     range_fit_window_s: 1.5
     onset_window_s: 3.0
     onset_sigma: 3.5
-    range_fit_min_noise_share: 0.25
+    range_fit_min_noise_share: 0.5
     acceleration_noise_floor_mps2: 0.2
     acceleration_limit_mps2: 10.0
     ego_width_m: 1.82

@@ -125,7 +125,7 @@ class DangerConfig:
         'sigma (the search over onsets finds about 2.5 sigma by chance on a steady lead)',
         'this project: scenario suite (synthetic), README')
     range_fit_min_noise_share: float = _param(
-        0.25, 'default: the onset fit scales the reported range variance by its own reduced '
+        0.5, 'default: the onset fit scales the reported range variance by its own reduced '
         'chi^2 (the per-frame part; a per-object bias goes into the intercept), at least by '
         'this share; 1 disables', 'this project: scenario suite (synthetic), README')
     acceleration_noise_floor_mps2: float = _param(

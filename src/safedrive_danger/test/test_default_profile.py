@@ -248,6 +248,38 @@ def test_range_fit_gives_closing_speed_and_braking_with_honest_sigma():
     assert a.lateral_m == pytest.approx(0.0, abs=0.3) and a.lateral_std_m < 0.3
 
 
+def test_onset_fit_finds_a_braking_lead_and_not_a_steady_one():
+    from safedrive_danger.history import RangeFit
+
+    def run(seed, brake_at_s, bias_m):
+        # 40 m at 14 m/s closing 0, white 1.4 m + a per-object bias; reported sigma 2.5 m.
+        fit = RangeFit(1.5, onset_window_s=3.0, onset_sigma=3.5, min_noise_share=0.5)
+        rng = np.random.default_rng(seed)
+        found = []
+        for i in range(50):
+            t = 0.1 * i
+            after = max(t - brake_at_s, 0.0)
+            x = 40.0 - 0.5 * 6.0 * after * after + bias_m + rng.normal(0.0, 1.4)
+            result = fit.update(t, {1: (x, 2.5, 0.0, 0.3)})[1]
+            found.append(result is not None and math.isfinite(result.onset_s))
+        return found, result
+
+    delays = []
+    for seed in range(10):
+        steady, _ = run(seed, math.inf, bias_m=-3.0)
+        assert not any(steady), seed           # the search alone finds no onset
+        braking, last = run(seed, 2.0, bias_m=-3.0)
+        delays.append(0.1 * braking.index(True) - 2.0)
+        # The best-case SNR (targets.braking_snr, onset known, true 1.4 m sigma) reaches
+        # 3.5 about 1.05 s after the onset; the fit knows no onset and assumes at least
+        # sqrt(0.5) x 2.5 = 1.77 m (range_fit_min_noise_share): about 1.3-1.7 s.
+        assert 0.0 < delays[-1] <= 2.2, seed
+        # ... with the lead's deceleration and its closing speed now (6 m/s^2 x 2.9 s).
+        assert last.accel_mps2 == pytest.approx(6.0, abs=3.0 * last.accel_std_mps2)
+        assert last.closing_mps == pytest.approx(6.0 * 2.9, abs=3.0 * last.closing_std_mps)
+    assert np.mean(delays) < 1.8
+
+
 def test_crossing_needs_a_lateral_speed_in_consecutive_frames():
     walker = obj(25.0, 10.0, lateral=-3.0, cls='Pedestrian', closing_std=0.2, lateral_std=0.15,
                  velocity_lateral_mps=1.4, velocity_lateral_std_mps=0.1)
