@@ -187,6 +187,13 @@ class RangeFit:
                     <= self.outlier_sigma * y_sigma
                 if self.min_points <= inside.sum() < len(t):
                     lateral = _weighted_fit(t[inside], y[inside], y_sigma[inside], 2)
+                if lateral is not None and inside.sum() >= self.min_points:
+                    # Never more certain than the residual scatter says (tail points
+                    # inside the 3-sigma cut widen it): sigma x max(1, sqrt(chi^2 / dof)).
+                    res = y[inside] - np.polyval(lateral[0][::-1], t[inside])
+                    chi2 = float(np.sum((res / y_sigma[inside]) ** 2)) / max(
+                        int(inside.sum()) - 2, 1)
+                    lateral = lateral[0], lateral[1] * max(chi2, 1.0)
         keep = np.ones(len(t), bool)
         for _ in range(2):
             fit = _weighted_fit(t[keep], x[keep], sigma[keep], 3)
