@@ -63,12 +63,11 @@ def default_noise():
     return NoiseModel.measured()
 
 
-# The tracker's own measurement-noise law, set to the measured table's RMSE per band
-# (sigma = max(hypot(k d^2, f d), min): 0.5 (whole near objects), 1.2, 2.2, 3.4, 5.0 m at
-# 5-45 m; lateral 0.70 m, the all-object figure: 0.43 m, the one near the path, split
-# tracks of crossing cyclists), as a deployment configures it for its ranging. Once the
-# tracker takes each measurement's own sigma (issue 12 item 5, issue 16) these only matter
-# where the measurement has none. Fields the tracker does not have are skipped.
+# The tracker's own measurement-noise law, set to issue 12's label-box RMSE per band
+# (sigma = max(hypot(k d^2, f d), min): 0.5, 1.2, 2.2, 3.4, 5.0 m at 5-45 m; lateral
+# 0.70 m). The tracker takes each measurement's own sigma (issue 16), and every simulated
+# measurement carries one, so this law is only the fallback for a measurement without.
+# Fields the tracker does not have are skipped.
 MATCHED_TRACKER_NOISE = {'longitudinal_std_per_m2': 0.0018,
                          'longitudinal_std_fraction': 0.075,
                          'longitudinal_std_min_m': 0.5,
