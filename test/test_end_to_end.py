@@ -70,7 +70,8 @@ def test_every_image_gets_exactly_one_danger_with_its_stamp(run):
     # watchdog says so when no tracks arrive, e.g. before the bag starts).
     extra = [msg for stamp, msg in frames.items() if stamp not in set(images)]
     assert all(not msg.valid and msg.invalid_reason for msg in extra)
-    assert recording.counts['danger'] == len(frames), 'two /danger with the same stamp'
+    repeated = [s for s in images if recording.stamp_counts['danger'][s] > 1]
+    assert repeated == [], 'two /danger with the stamp of one image'
     dropped = len(images) - len(answered)
     print(f'{len(answered)} of {len(images)} frames answered, {dropped} dropped, '
           f'{len(extra)} watchdog messages')

@@ -150,7 +150,11 @@ def test_children_die_with_a_killed_launcher_and_leave_the_device_in_fault(tmp_p
         children = [rig.pid('source'), rig.pid('haptics')]
         mark = rig.sim.mark()
         os.kill(rig.launch.process.pid, signal.SIGKILL)
-        for pid in children:
-            wait_until(lambda: not alive(pid), f'child {pid} to die with the launcher')
+        try:
+            for pid in children:
+                wait_until(lambda: not alive(pid), f'child {pid} to die with the launcher')
+        finally:   # the launcher is gone: a failure here must not leave its children behind
+            for pid in filter(alive, children):
+                os.kill(pid, signal.SIGKILL)
         time.sleep(1.0)
         assert rig.levels(mark) == [('0', 'F', 'command')], rig.levels(mark)

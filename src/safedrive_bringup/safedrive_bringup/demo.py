@@ -14,23 +14,10 @@ import shutil
 import sys
 
 from safedrive_bringup.graph_config import GraphConfigError, load_graph
-from safedrive_bringup.launcher import Launcher
 from safedrive_bringup.session import GraphError, GraphSession
 from safedrive_common.paths import repo_root
 
 DEFAULT_BAG = Path('bags') / 'kitti_2011_09_26_drive_0052'
-
-
-class DemoSession(GraphSession):
-    """A GraphSession whose nodes come from `graph_file` (default: the shipped graph)."""
-
-    def __init__(self, out_dir, graph_file=None):
-        super().__init__(out_dir)
-        if graph_file is not None:
-            sim = self.launcher.specs[0]    # the device emulator GraphSession put first
-            graph = load_graph(graph_file, {'HAPTICS_PORT': str(self.pty_link)})
-            self.launcher = Launcher([sim, *graph], log_dir=self.logs)
-            self.say = self.launcher.say
 
 
 def device_level_counts(log_path):
@@ -65,7 +52,7 @@ def run_demo(bag, out_dir, rate=1.0, video=True, graph_file=None, exclude_topics
         from safedrive_bag_tools.bagio import filtered_copy
         played = out_dir / 'played_bag'
         filtered_copy(bag, played, exclude_topics)
-    with DemoSession(out_dir, graph_file) as session:
+    with GraphSession(out_dir, graph_file=graph_file) as session:
         session.wait_until_connected()
         session.record(recording)
         output = session.play(played, rate)

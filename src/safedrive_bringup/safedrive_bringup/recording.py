@@ -36,6 +36,10 @@ class Recording:
     messages: dict = field(default_factory=lambda: defaultdict(dict))
     eba: list = field(default_factory=list)   # (log_ns, msg)
     counts: dict = field(default_factory=dict)
+    # stamp_counts[kind][stamp_ns]: messages with that stamp that answer a frame; the
+    # danger node's 'no tracks' watchdog messages are not answers and are left out (on a
+    # replay's /clock they can carry the stamp of the image just played).
+    stamp_counts: dict = field(default_factory=lambda: defaultdict(lambda: defaultdict(int)))
 
     @property
     def image_stamps(self):
@@ -44,6 +48,12 @@ class Recording:
     def danger_frames(self):
         """(stamp_ns, Danger msg) in stamp order."""
         return sorted(self.messages['danger'].items())
+
+
+def is_watchdog(danger):
+    """A /danger the node's watchdog sent because no tracks arrived (not a frame's answer)."""
+    return (danger is not None and not danger.valid
+            and danger.invalid_reason.startswith('no tracks'))
 
 
 def read_recording(bag_path, keep=('detections', 'ranged', 'tracks', 'danger'), images=False,
@@ -68,6 +78,14 @@ def read_recording(bag_path, keep=('detections', 'ranged', 'tracks', 'danger'), 
                 recording.eba.append((log_ns, msg))
                 continue
             stamp = stamp_to_ns(msg.header.stamp)
+            if kind == 'danger' and is_watchdog(msg):
+                if stamp in recording.messages[kind]:
+                    continue              # the frame's own answer came first: keep it
+            else:
+                recording.stamp_counts[kind][stamp] += 1
+                if kind == 'danger' and is_watchdog(recording.messages[kind].get(stamp)):
+                    del recording.messages[kind][stamp]    # the answer replaces it
+                    del recording.received[kind][stamp]
             recording.received[kind].setdefault(stamp, log_ns)
             if kind in keep or (kind == 'image' and images):
                 recording.messages[kind].setdefault(stamp, msg)

@@ -34,7 +34,8 @@ class GraphError(RuntimeError):
 
 class GraphSession:
 
-    def __init__(self, out_dir, connect_timeout_s=120.0, parameters=None, without=()):
+    def __init__(self, out_dir, connect_timeout_s=120.0, parameters=None, without=(),
+                 graph_file=None, sim_time=True):
         self.out_dir = Path(out_dir)
         self.logs = self.out_dir / 'logs'
         self.pty_link = self.out_dir / 'haptics.pty'
@@ -44,15 +45,20 @@ class GraphSession:
         self.recorder_excludes = set()
         self.player_cpu_s = float('nan')
         os.environ.update(run_environment())   # one domain for every process of the run
-        graph = load_graph(package_share('safedrive_bringup') / 'config' / 'graph.yaml',
-                           {'HAPTICS_PORT': str(self.pty_link)})
+        # sim_time: the nodes run on the player's /clock, so the danger node's freshness
+        # check against its own clock holds for recorded (2011) stamps as it does live.
+        self.sim_time = sim_time
+        graph_file = graph_file or package_share('safedrive_bringup') / 'config' / 'graph.yaml'
+        graph = load_graph(graph_file, {'HAPTICS_PORT': str(self.pty_link)})
         unknown = set(without) - {spec.name for spec in graph}
         if unknown:
             raise GraphError(f'without {sorted(unknown)}: no such process in graph.yaml')
         # `without`: optional processes left out (e.g. the display node in a benchmark).
         graph = [spec for spec in graph if spec.name not in without]
         for spec in graph:
-            for key, value in self.parameters.get(spec.name, {}).items():
+            values = {'use_sim_time': 'true'} if sim_time else {}
+            values.update(self.parameters.get(spec.name, {}))
+            for key, value in values.items():
                 spec.argv += ['-p', f'{key}:={value}']
         sim = ProcessSpec('haptics_sim', [executable('safedrive-haptics-sim'),
                                           '--link', str(self.pty_link)],
@@ -133,6 +139,7 @@ class GraphSession:
         player = subprocess.Popen(
             [executable('safedrive-play'), str(bag), '--rate', str(rate), '--decompress',
              '--wait-for-subscribers', '30', '--min-subscribers', str(subscribers),
+             *(['--clock'] if self.sim_time else []),
              *(['--publish-log', str(publish_log)] if publish_log else [])],
             env=os.environ.copy(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         output = player.stdout.read()
