@@ -31,9 +31,7 @@ ALLOWED_UNDECLARED = {
         'raw_drive_eval (an evaluation tool chaining detector, tracker and ranging) loads '
         "the tracker's detector cache; safedrive_tracker exec-depends on safedrive_ranging",
 }
-# H5 is still changing safedrive_detect: its package.xml gets onnx and onnxruntime with the
-# lead's edit (strict: this fails once they are declared, so the mark goes too).
-PENDING = {'safedrive_detect': 'onnx, onnxruntime not yet declared'}
+PENDING = {}   # package -> reason, for an undeclared import being worked on (strict xfail)
 PACKAGES = [pytest.param(p, marks=[pytest.mark.xfail(strict=True, reason=PENDING[p])]
                          if p in PENDING else [], id=p)
             for p in sorted(p.parent.name for p in SRC.glob('*/package.xml')

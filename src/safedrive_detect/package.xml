@@ -14,6 +14,8 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>onnx</exec_depend>
+  <exec_depend>onnxruntime</exec_depend>
   <!-- onnx and onnxruntime come from pip (requirements.txt) -->
 
   <test_depend>python3-pytest</test_depend>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-bench: the whole graph's sustained rate, latency, CPU and memory, per configuration.
 
 For each configuration (detector settings; `default` = the shipped params.yaml files) and
@@ -113,10 +114,10 @@ def run_at_rate(session, bag, rate, out_dir, source_stamps):
 
 def detect_parameters(overrides):
     """The detect node's parameters: its params.yaml with `overrides` applied."""
-    import yaml
+    from safedrive_common.params import file_section
     from safedrive_common.paths import package_share
-    params = yaml.safe_load((package_share('safedrive_detect') / 'config' /
-                             'params.yaml').read_text())['detect']['ros__parameters']
+    params = file_section(package_share('safedrive_detect') / 'config' / 'params.yaml',
+                          'detect')
     return dict(params, **overrides)
 
 

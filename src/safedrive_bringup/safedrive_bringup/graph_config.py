@@ -26,9 +26,8 @@ import os
 from pathlib import Path
 import re
 import shutil
-import sys
 
-from safedrive_common.paths import package_share
+from safedrive_common.paths import find_executable, package_share
 import yaml
 
 
@@ -61,13 +60,11 @@ def _substitute(text, variables):
 
 
 def _resolve_executable(name, where):
-    local = Path(sys.executable).parent / name
-    if local.is_file():
-        return str(local)
-    found = shutil.which(name)
+    # The venv's scripts, a colcon install's lib/<package>/ (ament index), then PATH.
+    found = find_executable(name) or shutil.which(name)
     if not found:
         raise GraphConfigError(f'{where}: executable {name!r} not found')
-    return found
+    return str(found)
 
 
 def _params_path(entry, where, variables):

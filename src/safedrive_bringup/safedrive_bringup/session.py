@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """A running safedrive graph for the demo and the benchmark: emulator, nodes, recorder.
 
     with GraphSession(out_dir) as session:        # starts emulator + five nodes

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Synthetic driving scenarios with ground truth, and noisy monocular measurements of them.
 
 One generator for the tracker evaluation and the danger suite. A scenario is a set of

@@ -19,8 +19,7 @@ SRC = Path(__file__).resolve().parents[2]
 NODE_EXECUTABLES = ('safedrive-detect', 'safedrive-ranging', 'safedrive-tracker',
                     'safedrive-danger', 'safedrive-haptics', 'safedrive-egomotion',
                     'safedrive-viz')
-# H5 is still changing safedrive_detect; its file goes to `/**:` with the lead's edit.
-NOT_YET_WILDCARD = {'safedrive_detect'}
+NOT_YET_WILDCARD = set()   # packages whose params file is still keyed by node name
 
 
 def test_file_section_merges_wildcard_then_the_node_s_own(tmp_path):

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The scenario generator: kinematics, collisions, occlusion and the measurement model."""
 import math
 

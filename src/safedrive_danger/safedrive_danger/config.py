@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """All constants of the danger evaluation, with descriptions (ROS parameters of the node).
 
 One flat dataclass: each field is a parameter of the same name; `description` and `source`

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Danger of a frame: every tracked object through the chosen profile, then the frame.
 
     evaluator = DangerEvaluator(DangerConfig(profile='default').validate())

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The default profile: forward-collision-warning decisions that respect uncertainty.
 
 Per object the kinematics and their 1-sigma come from the track (covariance, or the std

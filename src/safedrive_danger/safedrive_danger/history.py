@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Closing acceleration per track, with its uncertainty, from the tracked closing speed.
 
 The tracker is a constant-velocity filter, so a braking lead car shows up as a closing

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-danger-scenarios: the scenario suite, one table per profile.
 
 Every scenario runs with `--seeds` noise draws of the measured ranging noise model

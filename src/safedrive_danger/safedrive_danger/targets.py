@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The default profile's targets (issues 6 and 14), checked on a scenario's runs.
 
 TTC = range / closing speed of the target at that instant (truth); time to impact = the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Closed-loop suite: truth -> measured ranging noise -> kalman tracker -> danger.
 
 The default profile's targets (issues 6 and 14) are asserted on every noise seed (3 here;

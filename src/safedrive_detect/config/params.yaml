@@ -1,4 +1,4 @@
-detect:
+/**:
   ros__parameters:
     model_path: ''                 # '' = bundled YOLOv4-tiny (COCO), converted into .cache/models/
     names_path: ''                 # '' = the bundled coco.names

@@ -1,1 +1,2 @@
+# SPDX-License-Identifier: Apache-2.0
 """YOLO road-user detector on onnxruntime."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Which detector configuration ranging can trust: vehicle recall, box-bottom error, far cars.
 
 safedrive-detect-accuracy [--configs 640x192,832x256,1248x384,640x192+band128] [--int8]

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Detector speed on real KITTI frames: per-stage ms per frame, and the node's frame rate.
 
 safedrive-detect-bench [--frames N] [--threads T] [--out out/]

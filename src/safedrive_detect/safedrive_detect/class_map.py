@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Model labels -> KITTI classes, and the person-on-a-bike -> Cyclist merge.
 
 A class-map file is YAML (see class_maps/coco_to_kitti.yaml, documented in the README):

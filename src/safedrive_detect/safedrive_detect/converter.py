@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Darknet (cfg + weights) -> ONNX, for the YOLO layer types of yolov4 and yolov4-tiny.
 
 The ONNX model:

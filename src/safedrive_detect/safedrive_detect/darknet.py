@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Darknet .cfg and .weights readers (numpy only).
 
 The .cfg is an INI-like list of [sections]; the first is [net], each later one is a layer

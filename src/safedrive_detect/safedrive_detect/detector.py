@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The detector core: RGB image -> KITTI-class boxes, with onnxruntime (no rclpy).
 
 Pipeline per frame: letterbox into the network input (aspect kept, grey padding) ->

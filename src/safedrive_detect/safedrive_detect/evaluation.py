@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Per-class recall and precision of the detector against KITTI object labels (label_2).
 
 Rules (close to the KITTI devkit's "moderate" setting, on 2D boxes):

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The safedrive-detect node: camera/image_raw -> detections (safedrive_msgs/Detection2DArray).
 
 Thin wrapper around safedrive_detect.detector: parameters, message conversion, logging.
@@ -8,6 +9,7 @@ import re
 import numpy as np
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from safedrive_common.image import array_to_image, CHANNELS, image_to_rgb, ImageFormatError
 from safedrive_common.node_main import NodeConfigurationError, run_node
 from safedrive_common.params import declare, declare_all
@@ -121,7 +123,8 @@ class DetectNode(Node):
         self.gaps = FrameGaps()
         self.create_subscription(
             Image, 'camera/image_raw', self.on_image, IMAGE_SUBSCRIBER_QOS,
-            event_callbacks=SubscriptionEventCallbacks(message_lost=self.on_images_lost))
+            event_callbacks=SubscriptionEventCallbacks(message_lost=self.on_images_lost),
+            qos_overriding_options=QoSOverridingOptions.with_default_policies())
         config = self.detector.config
         self.get_logger().info(
             f'ready: model {self.detector.model_path}, input {config.input_width}x'

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """fp32 ONNX YOLO -> static INT8 (QDQ) with onnxruntime.quantization, calibrated on real frames.
 
 safedrive-quantize FP32.onnx -o INT8.onnx [--calibration DIR ...] [--frames 30]

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Missing camera frames, seen from the image stamps (no rclpy).
 
 A best-effort image that the transport cannot carry (bigger than the shared-memory

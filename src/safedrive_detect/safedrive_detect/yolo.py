@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """YOLO head decoding, letterboxing and non-maximum suppression (numpy only)."""
 import numpy as np
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Class maps: the shipped COCO and KITTI files, riders, and bad files."""
 import numpy as np
 import pytest

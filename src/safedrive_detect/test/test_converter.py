@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The Darknet -> ONNX converter against OpenCV's own Darknet reader, on real images."""
 import json
 import subprocess

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The detector with the bundled YOLOv4-tiny on real photos and real KITTI frames."""
 import cv2
 import numpy as np

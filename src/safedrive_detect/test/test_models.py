@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The default models: built into the cache when missing, left alone when current."""
 import json
 import os

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """safedrive-detect as its own process, fed real KITTI frames over real DDS (loopback)."""
 import re
 import subprocess

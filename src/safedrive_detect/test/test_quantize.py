@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """INT8 against fp32 on real frames the quantization never saw, and a broken one caught.
 
 Split: the INT8 model is calibrated on the KITTI object frames and raw drive 0002

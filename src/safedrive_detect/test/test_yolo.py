@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Letterbox geometry, head decoding and NMS on hand-made inputs."""
 import numpy as np
 import pytest

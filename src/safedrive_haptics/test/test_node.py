@@ -61,7 +61,8 @@ class Graph(RosPeer):
 def system(tmp_path_factory):
     link = tmp_path_factory.mktemp('haptics') / 'haptics.pty'
     node = ManagedProcess([venv_script('safedrive-haptics'), '--ros-args',
-                           '-r', f'__ns:={NAMESPACE}', '-p', f'port:={link}', '-p', 'min_on_time_s:=[0.2, 0.2, 0.2]',
+                           '-r', f'__ns:={NAMESPACE}', '-p', f'port:={link}',
+                           '-p', 'min_on_time_s:=[0.2, 0.2, 0.2]',
                            '-p', 'diagnostics_period_s:=0.5', '-p', 'reconnect_max_s:=0.5'],
                           name='haptics')
     with node:
