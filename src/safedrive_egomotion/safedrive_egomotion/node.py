@@ -15,6 +15,7 @@ import numpy as np
 from rclpy.node import Node
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from safedrive_common.image import image_to_array, ImageFormatError
+from safedrive_common.log_once import LogOnce
 from safedrive_common.node_main import NodeConfigurationError, run_node
 from safedrive_common.params import declare_all
 from safedrive_common.qos import (IMAGE_SUBSCRIBER_QOS, RESULT_QOS, STATE_PUBLISHER_QOS,
@@ -72,7 +73,7 @@ class EgoMotionNode(Node):
         self._previous_stamp_ns = None
         self._detections = deque(maxlen=DETECTIONS_KEPT)   # (stamp ns, boxes)
         self._pending = None    # an image waiting for the older image's detections
-        self._logged = set()
+        self._log_once = LogOnce(self.get_logger())
         self._valid_before = None
         self.egomotion_publisher = self.create_publisher(EgoMotion, 'egomotion', RESULT_QOS)
         self.twist_publisher = self.create_publisher(TwistStamped, 'vehicle/twist',
@@ -92,15 +93,6 @@ class EgoMotionNode(Node):
             f'pitch prior {self.config.camera_pitch_rad} rad, image halved '
             f'{self.config.downscale_levels}x, detections '
             f'{"masked" if self.settings.use_detections else "not used"}')
-
-    def _log_once(self, kind, text, level='warning'):
-        if kind in self._logged:
-            return
-        self._logged.add(kind)
-        if level == 'error':
-            self.get_logger().error(text)
-        else:
-            self.get_logger().warning(text)
 
     def on_camera_info(self, msg):
         key = (tuple(msg.p), msg.width, msg.height)

@@ -10,6 +10,7 @@ from collections import deque
 
 import numpy as np
 from rclpy.node import Node
+from safedrive_common.log_once import LogOnce
 from safedrive_common.node_main import NodeConfigurationError, run_node
 from safedrive_common.params import declare_all
 from safedrive_common.qos import RESULT_QOS, STATE_SUBSCRIBER_QOS
@@ -68,7 +69,7 @@ class RangingNode(Node):
                                         enabled=values['estimate_pitch'])
         self.camera = None
         self._camera_key = None
-        self._logged = set()
+        self._log_once = LogOnce(self.get_logger())
         self._pending = deque(maxlen=PENDING_MAX)
         self.publisher = self.create_publisher(RangedObjectArray, 'ranged_objects', RESULT_QOS)
         self.create_subscription(CameraInfo, 'camera/camera_info', self.on_camera_info,
@@ -81,16 +82,6 @@ class RangingNode(Node):
             f'{self.mount.camera_to_bumper_m} m behind the bumper, pitch '
             f'{"estimated per frame" if values["estimate_pitch"] else "calibrated"}, '
             f'frame_id {self.frame_id}')
-
-    def _log_once(self, kind, text, level='warning'):
-        if kind in self._logged:
-            return
-        self._logged.add(kind)
-        # One call site per severity: rclpy refuses a severity change at the same line.
-        if level == 'error':
-            self.get_logger().error(text)
-        else:
-            self.get_logger().warning(text)
 
     def on_camera_info(self, msg):
         key = (tuple(msg.p), msg.width, msg.height)

@@ -16,6 +16,7 @@ from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
 from safedrive_common.field_of_view import FieldOfView
 from safedrive_common.kitti import CAMERA_TO_BUMPER_M
+from safedrive_common.log_once import LogOnce
 from safedrive_common.node_main import NodeConfigurationError, run_node
 from safedrive_common.params import declare_all
 from safedrive_common.qos import RESULT_QOS, STATE_SUBSCRIBER_QOS
@@ -134,7 +135,8 @@ class TrackerNode(Node):
         self.camera_xy_m = (-values['camera_to_bumper_m'], values['camera_lateral_offset_m'])
         self.camera_key = None       # (P, width) of the camera_info the view comes from
         self.ego = None              # (stamp_s, speed_mps) of the latest twist
-        self.problems_logged = set()
+        self._log_problem = LogOnce(self.get_logger(), level='error',
+                                    suffix=' (logged once per kind of problem)')
         self.publisher = self.create_publisher(TrackArray, 'tracks', RESULT_QOS)
         self.create_subscription(RangedObjectArray, 'ranged_objects', self.on_ranged_objects,
                                  RESULT_QOS)
@@ -167,8 +169,8 @@ class TrackerNode(Node):
             view = FieldOfView.from_projection(msg.p, msg.width, self.camera_xy_m,
                                                self.tracker.config.max_range_m)
         except ValueError as error:
-            self._log_once('camera_info', f'camera_info not used for the field of view: '
-                           f'{error}')
+            self._log_problem('camera_info', f'camera_info not used for the field of view: '
+                              f'{error}')
             return
         self.camera_key = key
         self.tracker.set_field_of_view(view)
@@ -192,14 +194,9 @@ class TrackerNode(Node):
             out = TrackArray(header=msg.header, tracks=[to_track(e) for e in estimates])
             out.header.frame_id = self.frame_id
         except Exception as error:     # one bad message must not stop the node
-            self._log_once(type(error).__name__, f'frame skipped: {error!r}')
+            self._log_problem(type(error).__name__, f'frame skipped: {error!r}')
             return
         self.publisher.publish(out)
-
-    def _log_once(self, kind, text):
-        if kind not in self.problems_logged:
-            self.problems_logged.add(kind)
-            self.get_logger().error(f'{text} (logged once per kind of problem)')
 
 
 def main(args=None):
