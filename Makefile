@@ -43,6 +43,7 @@ TRACKING ?= $(KITTI)/tracking/training
 eval: eval-ranging eval-tracker eval-egomotion danger-scenarios
 
 eval-ranging: env
+	mkdir -p $(OUT)/ranging
 	$(VENV)/bin/safedrive-eval-ranging --kitti-tracking $(TRACKING) --sequences 0001 0003 0005 0007 0009 --out $(OUT)/ranging/held_out --csv $(OUT)/ranging/held_out.csv
 	$(VENV)/bin/safedrive-eval-ranging --kitti-tracking $(TRACKING) --out $(OUT)/ranging/all
 	$(VENV)/bin/safedrive-eval-ranging --raw-drive $(KITTI)/raw/2011_09_26/2011_09_26_drive_0052_sync --cache .cache/tracker --out $(OUT)/ranging
