@@ -72,6 +72,18 @@ class ManagedProcess:
             return self.process.wait(5)
 
 
+def publish_until(publisher, msg, process, line, timeout=60.0):
+    """Publish msg every 0.2 s until `process` prints `line` (discovery takes a moment)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        publisher.publish(msg)
+        try:
+            return process.wait_for_line(line, timeout=0.2)
+        except TimeoutError:
+            continue
+    raise TimeoutError(f'no {line!r}:\n{process.output()}')
+
+
 def python_module(module, *args):
     """argv that runs `python -m module args` in this test's interpreter."""
     return [sys.executable, '-m', module, *args]

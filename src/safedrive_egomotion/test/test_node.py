@@ -9,7 +9,7 @@ import pytest
 
 from safedrive_common.image import array_to_image
 from safedrive_common.qos import IMAGE_PUBLISHER_QOS, RESULT_QOS, STATE_PUBLISHER_QOS
-from safedrive_common.testing import ManagedProcess, RosPeer, venv_script
+from safedrive_common.testing import ManagedProcess, publish_until, RosPeer, venv_script
 from safedrive_egomotion.synthetic import KITTI_K, road_pair, road_texture
 from safedrive_msgs.msg import Detection2D, Detection2DArray, EgoMotion
 from sensor_msgs.msg import CameraInfo, Image
@@ -48,18 +48,6 @@ def detections(frame):
     box.center_x, box.center_y, box.size_x, box.size_y = 600.0, 40.0, 20.0, 10.0
     msg.detections = [box]
     return msg
-
-
-def publish_until(publisher, msg, process, line, timeout=30.0):
-    """Publish msg every 0.2 s until the node prints `line` (discovery takes a moment)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        publisher.publish(msg)
-        try:
-            return process.wait_for_line(line, timeout=0.2)
-        except TimeoutError:
-            continue
-    raise TimeoutError(f'no {line!r}:\n{process.output()}')
 
 
 def test_node_publishes_speed_only_when_valid(ros_node):

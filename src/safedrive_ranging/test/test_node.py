@@ -8,7 +8,7 @@ import pytest
 
 from safedrive_common.kitti import read_raw_camera_calibration
 from safedrive_common.qos import RESULT_QOS, STATE_PUBLISHER_QOS
-from safedrive_common.testing import ManagedProcess, RosPeer, venv_script
+from safedrive_common.testing import ManagedProcess, publish_until, RosPeer, venv_script
 from safedrive_msgs.msg import Detection2D, Detection2DArray, RangedObject, RangedObjectArray
 from safedrive_ranging.camera_model import CameraModel, CameraMount
 from sensor_msgs.msg import CameraInfo
@@ -37,18 +37,6 @@ def detection(class_name, box):
     msg.center_x, msg.center_y = (x1 + x2) / 2, (y1 + y2) / 2
     msg.size_x, msg.size_y = x2 - x1, y2 - y1
     return msg
-
-
-def publish_until(publisher, msg, process, line, timeout=60.0):
-    """Publish msg every 0.2 s until the node prints `line` (discovery takes a moment)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        publisher.publish(msg)
-        try:
-            return process.wait_for_line(line, timeout=0.2)
-        except TimeoutError:
-            continue
-    raise TimeoutError(f'no {line!r}:\n{process.output()}')
 
 
 def test_node_ranges_detections_once_it_has_a_valid_camera(ros_node, kitti_dir):
