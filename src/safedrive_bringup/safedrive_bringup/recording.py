@@ -36,9 +36,10 @@ class Recording:
     messages: dict = field(default_factory=lambda: defaultdict(dict))
     eba: list = field(default_factory=list)   # (log_ns, msg)
     counts: dict = field(default_factory=dict)
-    # stamp_counts[kind][stamp_ns]: messages with that stamp that answer a frame; the
-    # danger node's 'no tracks' watchdog messages are not answers and are left out (on a
-    # replay's /clock they can carry the stamp of the image just played).
+    # The danger node's 'no tracks' watchdog messages answer no frame: they are kept apart
+    # (on a replay's /clock one can carry the stamp of the image just played).
+    watchdog: list = field(default_factory=list)   # (log_ns, Danger msg)
+    # stamp_counts[kind][stamp_ns]: messages with that stamp (one per frame's answer).
     stamp_counts: dict = field(default_factory=lambda: defaultdict(lambda: defaultdict(int)))
 
     @property
@@ -79,13 +80,9 @@ def read_recording(bag_path, keep=('detections', 'ranged', 'tracks', 'danger'), 
                 continue
             stamp = stamp_to_ns(msg.header.stamp)
             if kind == 'danger' and is_watchdog(msg):
-                if stamp in recording.messages[kind]:
-                    continue              # the frame's own answer came first: keep it
-            else:
-                recording.stamp_counts[kind][stamp] += 1
-                if kind == 'danger' and is_watchdog(recording.messages[kind].get(stamp)):
-                    del recording.messages[kind][stamp]    # the answer replaces it
-                    del recording.received[kind][stamp]
+                recording.watchdog.append((log_ns, msg))   # not a frame's answer
+                continue
+            recording.stamp_counts[kind][stamp] += 1
             recording.received[kind].setdefault(stamp, log_ns)
             if kind in keep or (kind == 'image' and images):
                 recording.messages[kind].setdefault(stamp, msg)
