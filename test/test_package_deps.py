@@ -26,10 +26,12 @@ IMPORT_KEYS = {
 TEST_SUPPORT = {('safedrive_common', 'testing.py')}
 # Imports a package.xml cannot declare without a dependency cycle, each with its reason.
 # An entry that no longer matches an import fails the test (so it is removed).
-ALLOWED_UNDECLARED = {
-    ('safedrive_ranging', 'safedrive_tracker'):
-        'raw_drive_eval (an evaluation tool chaining detector, tracker and ranging) loads '
-        "the tracker's detector cache; safedrive_tracker exec-depends on safedrive_ranging",
+ALLOWED_UNDECLARED = {}
+# safedrive dependencies used without an import (executables started, files read), with why.
+RUNTIME_ONLY = {
+    'safedrive_common': {'safedrive_msgs'},      # bag_types reads its .msg files
+    'safedrive_bag_tools': {'safedrive_msgs'},   # player / recorder decode its types
+    'safedrive_bringup': {'safedrive_msgs'},     # the recording's types (report, recording)
 }
 PENDING = {}   # package -> reason, for an undeclared import being worked on (strict xfail)
 PACKAGES = [pytest.param(p, marks=[pytest.mark.xfail(strict=True, reason=PENDING[p])]
@@ -89,6 +91,18 @@ def test_every_import_is_declared_in_package_xml(package):
             if key(name) not in keys and (package, name) not in ALLOWED_UNDECLARED:
                 missing.append(f'<{tag}>{key(name)}</{tag}>  (import {name}: {files[0]})')
     assert not missing, f'{package}/package.xml lacks:\n  ' + '\n  '.join(missing)
+
+
+@pytest.mark.parametrize('package', PACKAGES)
+def test_no_unused_safedrive_dependency(package):
+    """A node package pulls in only the safedrive packages it imports: deploying the danger
+    node must not bring the detector stack (tools that chain stages live in safedrive_eval)."""
+    run_imports, _ = package_imports(package)
+    run_keys, _ = declared(package)
+    unused = sorted(k for k in run_keys
+                    if k.startswith('safedrive_') and k not in run_imports
+                    and k not in RUNTIME_ONLY.get(package, ()))
+    assert not unused, f'{package}/package.xml exec-depends on {unused} but never imports them'
 
 
 def test_allowed_exceptions_are_still_real_imports():

@@ -13,19 +13,9 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <!-- the scenario suite (safedrive-danger-scenarios) runs the tracker core -->
-  <exec_depend>safedrive_tracker</exec_depend>
-  <!-- the real-data replay (kitti_replay: bag -> detector -> ranging -> tracker -> danger) -->
-  <exec_depend>safedrive_detect</exec_depend>
-  <exec_depend>safedrive_ranging</exec_depend>
-
-  <!-- declared imports (test/test_package_deps.py); PyPI names where rosdep has no key -->
-  <exec_depend>python3-opencv</exec_depend>
-  <exec_depend>rosbags</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>rosgraph_msgs</test_depend>
-  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -25,7 +25,6 @@ setup(
     entry_points={
         'console_scripts': [
             'safedrive-danger = safedrive_danger.node:main',
-            'safedrive-danger-scenarios = safedrive_danger.report:main',
         ],
     },
 )

@@ -25,7 +25,6 @@ setup(
     entry_points={
         'console_scripts': [
             'safedrive-egomotion = safedrive_egomotion.node:main',
-            'safedrive-eval-egomotion = safedrive_egomotion.eval_tool:main',
         ],
     },
 )

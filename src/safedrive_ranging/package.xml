@@ -12,13 +12,7 @@
   <exec_depend>safedrive_common</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-opencv</exec_depend>
-  <exec_depend>safedrive_detect</exec_depend>
-
-  <!-- declared imports (test/test_package_deps.py); PyPI names where rosdep has no key -->
-  <exec_depend>rosbags</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -25,7 +25,6 @@ setup(
     entry_points={
         'console_scripts': [
             'safedrive-ranging = safedrive_ranging.node:main',
-            'safedrive-eval-ranging = safedrive_ranging.eval_tool:main',
         ],
     },
 )

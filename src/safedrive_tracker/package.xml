@@ -13,17 +13,11 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <!-- only for the real-data check of safedrive-eval-tracker (kitti_check.py) -->
-  <exec_depend>safedrive_detect</exec_depend>
-  <exec_depend>safedrive_ranging</exec_depend>
 
   <!-- declared imports (test/test_package_deps.py); PyPI names where rosdep has no key -->
-  <exec_depend>python3-opencv</exec_depend>
-  <exec_depend>motmetrics</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -25,7 +25,6 @@ setup(
     entry_points={
         'console_scripts': [
             'safedrive-tracker = safedrive_tracker.node:main',
-            'safedrive-eval-tracker = safedrive_tracker.report:main',
             'safedrive-bench-tracker = safedrive_tracker.benchmark:main',
         ],
     },

@@ -89,13 +89,3 @@ def test_out_of_view_truth_is_not_missed():
     nothing = [[] for _ in scenario.frames]
     assert score(scenario, nothing).misses == len(scenario.frames)
     assert score(scenario, nothing, in_view=lambda truth: False).misses == 0
-
-
-def test_report_lists_both_methods_for_every_scenario(capsys, tmp_path):
-    from safedrive_tracker import report
-    assert report.main(['--seeds', '2', '--out', str(tmp_path / 'report.txt')]) == 0
-    rows = [line.split() for line in capsys.readouterr().out.splitlines()]
-    pairs = {(row[0], row[1]) for row in rows if len(row) == len(report.COLUMNS)}
-    assert pairs >= {(name, method) for name in TRACKER_SCENARIOS
-                     for method in ('euclidean', 'kalman')}
-    assert (tmp_path / 'report.txt').read_text().startswith('Tracker on synthetic')

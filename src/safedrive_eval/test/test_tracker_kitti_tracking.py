@@ -9,8 +9,8 @@ coasting outside the camera's view, a 3-frame confirmation).
 import csv
 
 import pytest
-from safedrive_tracker import kitti_tracking
-from safedrive_tracker.report import main
+from safedrive_eval.tracker import kitti_tracking
+from safedrive_eval.tracker.report import main
 
 
 @pytest.fixture(scope='module')

@@ -198,7 +198,7 @@ def run_tracking(args, values):
 
 
 def run_raw_drive(args, values):
-    from safedrive_ranging import raw_drive_eval
+    from safedrive_eval.ranging import raw_drive_eval
 
     mount, config = from_values(values)
     estimate_pitch = bool(values.get('estimate_pitch', DEFAULTS['estimate_pitch'])) \

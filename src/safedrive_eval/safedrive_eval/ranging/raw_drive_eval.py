@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """Detector boxes of a KITTI raw drive ranged and compared with the lidar (lidar_truth.py).
 
-Detections come from safedrive_tracker.kitti_check.detect_drive (the project's detector,
+Detections come from safedrive_eval.tracker.kitti_check.detect_drive (the project's detector,
 cached as JSON); frames are ranged in order with the per-frame pitch estimate. Reports the
 lead car (nearest Car spanning the principal column, by the lidar) frame by frame, and the
 error over every detection the lidar gives a truth for.
@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from safedrive_eval.ranging.lidar_truth import box_truth, lead_index, RawDrive
 from safedrive_ranging.camera_model import CameraModel
-from safedrive_ranging.lidar_truth import box_truth, lead_index, RawDrive
 from safedrive_ranging.pitch import HorizonEstimator
 from safedrive_ranging.ranging import STATUS_NAMES
 
@@ -20,7 +20,7 @@ def evaluate_drive(drive_dir, mount, config, estimate_pitch=True, correlation_s=
                    cache_dir=None, detections=None):
     """(report text, rows): rows (frame, is_lead, status, est x, sigma, truth x, est y,
     truth y) for every detection with a lidar truth."""
-    from safedrive_tracker.kitti_check import detect_drive
+    from safedrive_eval.tracker.kitti_check import detect_drive
 
     drive = RawDrive(drive_dir)
     if detections is None:

@@ -14,8 +14,8 @@ from pathlib import Path
 import re
 import sys
 
-from safedrive_egomotion import evaluation
 from safedrive_egomotion.settings import from_values, load_params_file, PARAMS_FILE
+from safedrive_eval.egomotion import evaluation
 
 DRIVE_0002 = Path('raw') / '2011_09_26' / '2011_09_26_drive_0002_sync'
 

@@ -15,9 +15,9 @@ import sys
 
 from safedrive_common.kitti import KittiFormatError
 from safedrive_common.scenarios import NoiseModel, TRACKER_SCENARIOS
+from safedrive_eval.tracker.kitti_tracking import INPUTS
 from safedrive_tracker.core import METHODS
 from safedrive_tracker.evaluation import compare
-from safedrive_tracker.kitti_tracking import INPUTS
 
 COLUMNS = ('scenario', 'method', 'truth', 'TP', 'FN', 'FP', 'id_sw', 'frag', 'ids/obj',
            'MOTA', 'vx_rmse', 'vy_rmse')
@@ -85,7 +85,7 @@ def main(argv=None):
             ' * d^2, lateral 0.1-0.2 m\n' + format_table(COLUMNS, comparison_rows(results))
             + '\n' + LEGEND)
     if args.kitti_drive is not None:
-        from safedrive_tracker.kitti_check import lead_car_report
+        from safedrive_eval.tracker.kitti_check import lead_car_report
         text += '\n\n' + lead_car_report(args.kitti_drive, args.cache)
     print(text)
     if args.out is not None:
@@ -95,7 +95,7 @@ def main(argv=None):
 
 
 def kitti_tracking_main(args):
-    from safedrive_tracker import kitti_tracking
+    from safedrive_eval.tracker import kitti_tracking
 
     stream = None
     try:

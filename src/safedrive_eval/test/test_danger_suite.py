@@ -15,12 +15,12 @@ import math
 import pytest
 
 from safedrive_common.scenarios import NoiseModel
-from safedrive_danger import ncap
 from safedrive_danger.config import DangerConfig
 from safedrive_danger.paper import stopping_distance_m
-from safedrive_danger.report import main as report_main
-from safedrive_danger.suite import default_noise, run_suite, target_ttc_s
-from safedrive_danger.targets import braking_snr, latest_warning_after_onset_s, targets
+from safedrive_eval.danger import ncap
+from safedrive_eval.danger.report import main as report_main
+from safedrive_eval.danger.suite import default_noise, run_suite, target_ttc_s
+from safedrive_eval.danger.targets import braking_snr, latest_warning_after_onset_s, targets
 
 SEEDS = range(3)
 SPECS = ncap.all_scenarios()

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """The cut-off decision and its distance on real KITTI drive 0052, against the velodyne.
 
-Detector boxes (safedrive_detect via safedrive_tracker.kitti_check, cached in .cache) of the
+Detector boxes (safedrive_detect via safedrive_eval.tracker.kitti_check, cached in .cache) of the
 lead car: in frames 0-16 its road contact is in view, from frame 25 on it is below the
 image's last row (lidar 4.24 m and nearer, the image's bottom row sees the road at 4.27 m),
 and the boxes stop 4-10 px short of the image bottom.
@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from safedrive_eval.ranging.lidar_truth import box_truth, lead_index, RawDrive
+from safedrive_eval.tracker.kitti_check import detect_drive
 from safedrive_ranging.camera_model import CameraModel
-from safedrive_ranging.lidar_truth import box_truth, lead_index, RawDrive
 from safedrive_ranging.ranging import range_boxes, STATUS_CUT_OFF_BOTTOM, STATUS_OK
 from safedrive_ranging.settings import from_values, load_params_file
-from safedrive_tracker.kitti_check import detect_drive
 
 CACHE = Path(__file__).resolve().parents[3] / '.cache' / 'tracker'
 FRAMES = (0, 5, 10, 15, 30, 40, 50, 60, 70, 77)

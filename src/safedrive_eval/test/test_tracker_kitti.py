@@ -3,7 +3,7 @@
 from pathlib import Path
 
 import pytest
-from safedrive_tracker.kitti_check import (
+from safedrive_eval.tracker.kitti_check import (
     detect_drive, lead_car_ids, lead_car_report, range_drive)
 
 # Detections are cached here between runs (the detector is the slow part); .cache is ignored.

@@ -12,7 +12,7 @@ rule), and only when within 0.5 s.
 Detections are cached (JSON in `cache_dir`, keyed by the model, the detector settings and
 the bag) because the detector is the slow part and does not change between runs.
 
-    python -m safedrive_danger.kitti_replay bags/kitti_2011_09_26_drive_0052 [--frames]
+    python -m safedrive_eval.danger.kitti_replay bags/kitti_2011_09_26_drive_0052 [--frames]
 """
 import argparse
 from collections import Counter
@@ -28,8 +28,8 @@ from safedrive_common.scenarios import Measurement
 from safedrive_danger.common import from_track
 from safedrive_danger.config import DangerConfig
 from safedrive_danger.core import DangerEvaluator
+from safedrive_eval.tracker.kitti_check import Box     # the same boxes as the tracker's cache
 from safedrive_tracker.core import make_tracker, TrackerConfig
-from safedrive_tracker.kitti_check import Box     # the same boxes as the tracker's cache
 
 MAX_EGO_SPEED_AGE_S = 0.5     # as the danger node's max_ego_speed_age_s
 IMAGE_TOPIC = '/camera/image_raw/compressed'

@@ -23,7 +23,7 @@ from safedrive_danger.common import from_track
 from safedrive_danger.config import DangerConfig
 from safedrive_danger.core import DangerEvaluator
 from safedrive_danger.levels import LEVEL_1, LEVEL_3, LEVEL_EBA
-from safedrive_danger.ncap import TARGET_ID
+from safedrive_eval.danger.ncap import TARGET_ID
 from safedrive_tracker.core import make_tracker, TrackerConfig
 
 

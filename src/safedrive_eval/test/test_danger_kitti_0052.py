@@ -13,9 +13,9 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from safedrive_danger.kitti_replay import frame_table, level_counts, read_bag, replay, summary
 from safedrive_danger.levels import LEVEL_1
-from safedrive_tracker.kitti_check import detect_drive
+from safedrive_eval.danger.kitti_replay import frame_table, level_counts, read_bag, replay, summary
+from safedrive_eval.tracker.kitti_check import detect_drive
 
 REPO = Path(__file__).resolve().parents[3]
 BAG = REPO / 'bags' / 'kitti_2011_09_26_drive_0052'

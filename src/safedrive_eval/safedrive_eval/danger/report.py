@@ -19,9 +19,9 @@ import sys
 import time
 
 from safedrive_common.scenarios import NoiseModel
-from safedrive_danger.ncap import all_scenarios
-from safedrive_danger.suite import default_noise, run_suite
-from safedrive_danger.targets import braking_snr, latest_warning_after_onset_s, targets
+from safedrive_eval.danger.ncap import all_scenarios
+from safedrive_eval.danger.suite import default_noise, run_suite
+from safedrive_eval.danger.targets import braking_snr, latest_warning_after_onset_s, targets
 
 COLUMNS = ('scenario', 'TTC@L1 s min (med)', 'L1 before impact s', 'TTC@L3 s', 'TTC@EBA s',
            'EBA runs', 'L>=2 runs', 'warnings', 'max lvl', 'timing s',

@@ -7,7 +7,7 @@ seeds) of a scenario must meet its targets; a run without the warning fails it.
 """
 import math
 
-from safedrive_danger.ncap import KMH, NON_COLLISION_GROUPS
+from safedrive_eval.danger.ncap import KMH, NON_COLLISION_GROUPS
 
 NHTSA_FCW_TTC_S = 2.1          # CCRs / CCRm at ego >= 30 km/h: first warning at TTC >= this
 CCRB_MAX_DELAY_S = 0.6         # first warning no later than this after the target brakes

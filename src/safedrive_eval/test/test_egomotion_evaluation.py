@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from safedrive_egomotion import eval_tool, evaluation
 from safedrive_egomotion.egomotion import EgoMotionConfig
+from safedrive_eval.egomotion import eval_tool, evaluation
 
 REPO = Path(__file__).resolve().parents[3]
 DRIVE = Path('raw') / '2011_09_26' / '2011_09_26_drive_0002_sync'
