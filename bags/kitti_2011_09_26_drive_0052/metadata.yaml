@@ -5,14 +5,19 @@ rosbag2_bagfile_information:
     safedrive.attribution: 'KITTI raw data, Geiger, Lenz, Stiller, Urtasun, "Vision
       meets Robotics: The KITTI Dataset", IJRR 2013; CC BY-NC-SA 3.0'
     safedrive.camera_height_m: '1.65'
+    safedrive.camera_info: 'monocular: P = [K | 0], R = I (camera 2 offset in TF)'
     safedrive.camera_to_bumper_m: '1.65'
     safedrive.ego_speed_source: 'lidar: velodyne scan-to-scan ICP (derived, not measured)'
     safedrive.frames: '78'
     safedrive.ground_truth: none (the drive has no tracklet_labels.xml)
     safedrive.image_encoding: jpeg quality 90
+    safedrive.missing_images: none
     safedrive.source: 2011_09_26_drive_0052_sync
     safedrive.stamps: 'nominal: frame * 0.1035 s from the drive date 00:00 UTC (the
       drive has no image_02/timestamps.txt)'
+    safedrive.tf_static: 'base_link -> camera_optical_frame: camera mount -> velodyne:
+      calib_velo_to_cam, R_rect_00, P_rect_02 offset -> imu -> gps: calib_imu_to_velo,
+      identity'
     safedrive.vehicle_frame: 'base_link: REP 103, origin on the road below the middle
       of the front bumper'
   duration:
@@ -20,11 +25,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 7969500000
-    message_count: 234
+    message_count: 235
     path: kitti_2011_09_26_drive_0052.mcap
     starting_time:
       nanoseconds_since_epoch: 1316995200000000000
-  message_count: 234
+  message_count: 235
   relative_file_paths:
   - kitti_2011_09_26_drive_0052.mcap
   ros_distro: rosbags
@@ -32,6 +37,29 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1316995200000000000
   storage_identifier: mcap
   topics_with_message_count:
+  - message_count: 1
+    topic_metadata:
+      name: /tf_static
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: system_default
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: tf2_msgs/msg/TFMessage
+      type_description_hash: 
+        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
   - message_count: 78
     topic_metadata:
       name: /camera/image_raw/compressed
