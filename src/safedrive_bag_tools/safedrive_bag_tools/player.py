@@ -4,6 +4,10 @@
 The serialized CDR goes straight to rclpy publishers (Publisher.publish accepts bytes):
 no per-message deserialization, except CompressedImage with --decompress, which becomes
 the rgb8 sensor_msgs/Image a live camera driver would publish on /camera/image_raw.
+--preload MB reads (and decompresses) messages before the first one is published, until
+MB megabytes are held, so a replay costs almost no CPU beside the graph it feeds (a JPEG frame of
+KITTI costs about 8 ms to decode and re-serialize); the rest is read while playing.
+/clock is published only when bag time advances (never twice with the same value).
 Any type with an installed ROS interface package plays; each topic is offered with the
 QoS its publishers offered when it was recorded (the bag's offered_qos_profiles), so
 /tf_static replays latched.
@@ -46,6 +50,7 @@ class PlayOptions:
     wait_topics: list = None          # output topics that must be matched; None: all
     min_subscribers: int = 1          # subscribers each wait topic needs before playing
     publish_log: str = None           # CSV file: topic, bag stamp ns, publish time ns (UTC)
+    preload_mb: float = 0.0           # read and decode before playing until this is held
 
 
 @dataclass
@@ -57,6 +62,8 @@ class PlaybackSummary:
     bag_s: float = 0.0
     unmatched_topics: list = field(default_factory=list)
     loops: int = 0
+    preloaded: int = 0      # messages held in memory before playing (per pass)
+    cpu_s: float = 0.0      # CPU time of this process while playing (all its threads)
 
     def lateness_percentile_ms(self, q, topic=None):
         values = self.lateness_s if topic is None else self.topic_lateness_s.get(topic, [])
@@ -72,6 +79,8 @@ class PlaybackSummary:
         lines += [f'[play]   {topic}: {count} (lateness ms {self._lateness_text(topic)})'
                   for topic, count in self.counts.items()]
         lines.append(f'[play] lateness {self._lateness_text()} ms')
+        lines.append(f'[play] cpu while playing {self.cpu_s:.3f} s '
+                     f'({self.preloaded} messages preloaded)')
         if self.unmatched_topics:
             lines.append('[play] started without subscribers on: '
                          + ', '.join(self.unmatched_topics))
@@ -108,6 +117,8 @@ class BagPlayer:
     def __init__(self, node, bag_path, options=None):
         self.node, self.options = node, options or PlayOptions()
         self._publish_log = None
+        self._preloaded, self._preloaded_raw, self._rest = [], 0, None
+        self._last_clock_ns = 0
         if self.options.rate <= 0:
             raise ValueError(f'rate must be > 0, not {self.options.rate}')
         self.reader = Reader(bag_path)
@@ -196,12 +207,15 @@ class BagPlayer:
             time.sleep(SETTLE_S)
         return unmatched
 
-    def _messages(self):
-        """(output, bag stamp ns, payload bytes) from start_s on, in bag time order."""
+    def _raw_messages(self):
+        """(connection, bag stamp ns, stored bytes) from start_s on, in bag time order."""
         first = self.reader.start_time + int(self.options.start_s * 1e9)
-        for connection, stamp, data in itertools.chain(
-                self._latched_before(first),
-                self.reader.messages(connections=self.connections, start=first)):
+        return itertools.chain(self._latched_before(first),
+                               self.reader.messages(connections=self.connections, start=first))
+
+    def _decoded(self, raw):
+        """(output, bag stamp ns, payload bytes) of each (connection, stamp, data)."""
+        for connection, stamp, data in raw:
             output = self.outputs[connection.id]
             if output.decompress:
                 try:
@@ -211,6 +225,30 @@ class BagPlayer:
                         f'{connection.topic} at {stamp} ns skipped: {error}')
                     continue
             yield output, stamp, bytes(data)
+
+    def preload(self):
+        """Read and decode messages until preload_mb is held (done once, before playing)."""
+        self._preloaded, self._preloaded_raw = [], 0
+        budget = self.options.preload_mb * 1e6
+        if budget <= 0:
+            return
+        held, raw = 0, self._raw_messages()
+        for item in raw:
+            self._preloaded_raw += 1
+            decoded = list(self._decoded([item]))   # empty for a skipped (bad) message
+            self._preloaded += decoded
+            held += sum(len(data) for _, _, data in decoded)
+            if held >= budget:
+                break
+        self._rest = raw   # the same iterator goes on after the preloaded part
+
+    def _messages(self):
+        """One pass: the preloaded messages, then the rest read (and decoded) as played."""
+        rest = self._rest
+        if rest is None:   # a later pass (--loop) or no preload: read the rest again
+            rest = itertools.islice(self._raw_messages(), self._preloaded_raw, None)
+        self._rest = None
+        return itertools.chain(self._preloaded, self._decoded(rest))
 
     def _latched_before(self, first):
         """With --start: the last message before it of each latched topic (/tf_static),
@@ -226,7 +264,9 @@ class BagPlayer:
     def _publish_clock(self, bag_ns):
         """Publish bag time; never backwards within a pass (a late wake-up overshoots)."""
         from rosgraph_msgs.msg import Clock
-        self._last_clock_ns = max(int(bag_ns), self._last_clock_ns)
+        if int(bag_ns) <= self._last_clock_ns:
+            return   # every node wakes for each /clock: no repeats of the same time
+        self._last_clock_ns = int(bag_ns)
         msg = Clock()
         msg.clock.sec, msg.clock.nanosec = divmod(self._last_clock_ns, 1_000_000_000)
         self.clock_publisher.publish(msg)
@@ -279,9 +319,11 @@ class BagPlayer:
     def play(self, stop_event=None):
         """Publish the bag (again and again with loop); returns a PlaybackSummary."""
         summary = PlaybackSummary(counts={o.topic: 0 for o in self.outputs.values()})
+        self.preload()
+        summary.preloaded = len(self._preloaded)
         if self.options.wait_for_subscribers_s > 0:
             summary.unmatched_topics = self.wait_for_subscribers(stop_event)
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.process_time()
         self._publish_log = open(self.options.publish_log, 'w') \
             if self.options.publish_log else None
         try:
@@ -291,6 +333,7 @@ class BagPlayer:
             if self._publish_log is not None:
                 self._publish_log.close()
         summary.wall_s = time.perf_counter() - started
+        summary.cpu_s = time.process_time() - cpu_started
         self.wait_for_delivery()
         return summary
 
@@ -368,6 +411,10 @@ def build_parser():
                         help='subscribers each waited-for topic needs (default 1)')
     parser.add_argument('--wait-topics', nargs='+', metavar='TOPIC',
                         help='output topics to wait for (default: all played topics)')
+    parser.add_argument('--preload', type=float, default=0.0, metavar='MB',
+                        help='read and decode messages before playing until MB megabytes '
+                        'are held (a replay then costs little CPU; the rest is read while '
+                        'playing; default 0: none)')
     return parser
 
 
@@ -377,7 +424,8 @@ def main(argv=None):
         rate=args.rate, loop=args.loop, start_s=args.start, topics=args.topics,
         exclude=args.exclude, clock=args.clock, clock_hz=args.clock_hz, decompress=args.decompress,
         wait_for_subscribers_s=args.wait_for_subscribers, wait_topics=args.wait_topics,
-        min_subscribers=args.min_subscribers, publish_log=args.publish_log)
+        min_subscribers=args.min_subscribers, publish_log=args.publish_log,
+        preload_mb=args.preload)
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())

@@ -97,12 +97,14 @@ def lateness_line(process):
     return next((line for line in process.lines if line.startswith('[play] lateness')), '')
 
 
-@pytest.mark.parametrize('rate', [1.0, 2.0])
+@pytest.mark.parametrize('rate, preload_mb', [(1.0, 0), (2.0, 0), (2.0, 1000)])
 def test_every_message_arrives_in_order_with_the_bag_timing(bag_0002, listener_factory,
-                                                            rate):
+                                                            rate, preload_mb):
+    """Byte-identical to the bag, also when the messages were preloaded."""
     expected, types = bag_messages(bag_0002)
     listener = listener_factory(types)
-    with play(bag_0002, '--rate', str(rate), '--wait-for-subscribers', '20') as player:
+    with play(bag_0002, '--rate', str(rate), '--wait-for-subscribers', '20',
+              '--preload', str(preload_mb)) as player:
         assert listener.wait_for({t: len(m) for t, m in expected.items()}), \
             player.output()
         assert player.process.wait(30) == 0, player.output()
@@ -120,6 +122,10 @@ def test_every_message_arrives_in_order_with_the_bag_timing(bag_0002, listener_f
     assert 0.7 * bag_span / rate < span < bag_span / rate + 0.5
     summary = re.search(r'/camera/image_raw: (\d+) ', player.output())
     assert summary and int(summary.group(1)) == len(images)
+    preloaded = re.search(r'cpu while playing [0-9.]+ s \((\d+) messages preloaded\)',
+                          player.output())
+    total = sum(len(m) for m in expected.values())
+    assert preloaded and int(preloaded.group(1)) == (total if preload_mb else 0)
 
 
 def test_publish_log_has_every_message_with_its_publish_time(bag_0002, listener_factory,
@@ -145,11 +151,16 @@ def png_bag(drive_0002, tmp_path_factory):
     return bag
 
 
+@pytest.mark.parametrize('preload_mb', [0, 2])   # 2 MB: 2 images of 1.4 MB preloaded, 8 live
 def test_decompress_gives_the_rgb8_image_of_a_camera_driver(png_bag, drive_0002,
-                                                            listener_factory):
+                                                            listener_factory, preload_mb):
     listener = listener_factory({'/camera/image_raw': 'sensor_msgs/msg/Image'}, raw=False)
-    with play(png_bag, '--decompress', '--topics', '/camera/image_raw/compressed') as player:
+    with play(png_bag, '--decompress', '--topics', '/camera/image_raw/compressed',
+              '--preload', str(preload_mb)) as player:
         assert listener.wait_for({'/camera/image_raw': 10}), player.output()
+        assert player.process.wait(30) == 0, player.output()
+    assert f'({2 if preload_mb else 0} messages preloaded)' in player.output()
+    assert len(listener.received['/camera/image_raw']) == 10
     for frame, (_, image) in enumerate(listener.received['/camera/image_raw']):
         png = cv2.imread(str(drive_0002 / 'image_02' / 'data' / f'{frame:010d}.png'))
         assert (image.encoding, image.width, image.height) == ('rgb8', 1242, 375)
@@ -200,15 +211,18 @@ def test_clock_follows_bag_time(bag_0002, listener_factory):
     clock = [m.clock.sec * 1_000_000_000 + m.clock.nanosec
              for _, m in listener.received['/clock']]
     assert len(clock) > 20   # 40 Hz over about one second
-    assert clock == sorted(clock)
+    assert all(a < b for a, b in zip(clock, clock[1:])), 'bag time repeated or backwards'
+
     assert min(stamps) <= clock[0] and clock[-1] <= max(stamps)
 
 
-def test_loop_starts_again_until_stopped(bag_0002, listener_factory):
+@pytest.mark.parametrize('preload_mb', ['0', '0.0003', '1000'])  # none, a few, all
+def test_loop_starts_again_until_stopped(bag_0002, listener_factory, preload_mb):
     expected, types = bag_messages(bag_0002)
     twists = [data for _, data in expected['/vehicle/twist']]
     listener = listener_factory({'/vehicle/twist': types['/vehicle/twist']})
-    with play(bag_0002, '--loop', '--rate', '4', '--topics', '/vehicle/twist') as player:
+    with play(bag_0002, '--loop', '--rate', '4', '--topics', '/vehicle/twist',
+              '--preload', preload_mb) as player:
         assert listener.wait_for({'/vehicle/twist': 2 * len(twists) + 1}), player.output()
     assert player.process.returncode == 0
     got = [data for _, data in listener.received['/vehicle/twist']]

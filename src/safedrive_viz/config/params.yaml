@@ -8,3 +8,5 @@
     camera_to_bumper_m: 1.65            # camera behind the front bumper [m] (ranging too)
     label_height_px: 12.0               # height of the labels on the image [px]
     max_pending_frames: 30              # frames kept while waiting for their danger
+    max_rate_hz: 15.0                   # display rate: most frames drawn per second (steady
+                                        # clock; a change of status always); 0: every frame

@@ -9,9 +9,14 @@ Out, once per frame when its danger arrives (or its tracks, if danger never come
 - `viz/tracks` visualization_msgs/MarkerArray in base_link: a DELETEALL, then a box and
   a label per track coloured by D, the measurements as points;
 - `/tf_static` (latched): base_link -> camera optical frame from the camera mount.
+A display needs no more than `max_rate_hz` frames a second (steady clock, so also in a
+faster-than-real-time replay): a frame that comes sooner after the last drawn one is
+skipped, unless its status (valid / invalid / no danger) differs from the last drawn
+frame's, so a change of state is never held back.
 """
 from collections import OrderedDict
 import math
+import time
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, TransformStamped
@@ -39,6 +44,8 @@ PARAMETERS = [
      'camera behind the front bumper [m] (ranging: the same)'),
     ('label_height_px', 12.0, 'height of the labels on the image [px]'),
     ('max_pending_frames', 30, 'frames kept while waiting for their danger'),
+    ('max_rate_hz', 15.0, 'most frames drawn per second (steady clock; a change of '
+     'status is always drawn); 0: every frame'),
 ]
 STATIC_TF_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -87,6 +94,12 @@ class VizNode(Node):
         self.values = declare_all(self, PARAMETERS)
         if self.values['max_pending_frames'] < 1:
             raise NodeConfigurationError('max_pending_frames must be >= 1')
+        rate = self.values['max_rate_hz']
+        if not (math.isfinite(rate) and rate >= 0):
+            raise NodeConfigurationError(f'max_rate_hz must be >= 0 (0: every frame), not {rate}')
+        self.min_period_s = 1.0 / rate if rate > 0 else 0.0
+        self.last_drawn = None   # (steady time [s], status) of the last frame drawn
+        self.skipped = 0
         self.frames = OrderedDict()   # stamp ns -> {'detections', 'ranged', 'tracks'}
         self.image_pub = self.create_publisher(ImageMarker, 'viz/image_markers', RESULT_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, 'viz/tracks', RESULT_QOS)
@@ -132,12 +145,26 @@ class VizNode(Node):
         if frame is not None and 'tracks' in frame:
             self.publish(frame, msg)
 
+    def due(self, status, now_s):
+        """Draw this frame? Not sooner than min_period_s after the last, unless the status
+        changed."""
+        if self.last_drawn is not None:
+            last_s, last_status = self.last_drawn
+            if now_s - last_s < self.min_period_s and status == last_status:
+                self.skipped += 1
+                return False
+        self.last_drawn = (now_s, status)
+        return True
+
     def publish(self, frame, danger_msg):
+        status = status_of(danger_msg)
+        if not self.due(status, time.monotonic()):
+            return
         tracks_msg = frame['tracks']
         views = track_views(tracks_msg, danger_msg)
         detections = frame.get('detections')
         boxes = [box_of(d) for d in detections.detections] if detections is not None else []
-        strokes = overlay.image_strokes(views, boxes, status_of(danger_msg),
+        strokes = overlay.image_strokes(views, boxes, status,
                                         self.values['label_height_px'])
         self.image_pub.publish(self.image_marker(tracks_msg.header.stamp, detections, strokes))
         self.marker_pub.publish(self.marker_array(tracks_msg, views, frame.get('ranged')))

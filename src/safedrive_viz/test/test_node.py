@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """safedrive-viz in its own process over real DDS (loopback); rclpy in this process."""
+import contextlib
 import math
+import time
 
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -58,9 +60,11 @@ def car_track(track_id, longitudinal_m, missed=0):
     return track
 
 
-@pytest.fixture
-def viz():
-    with ManagedProcess([venv_script('safedrive-viz')], name='viz') as process:
+@contextlib.contextmanager
+def running_viz(*parameters):
+    """The viz node (with `-p name:=value` parameters) and a connected peer."""
+    args = ['--ros-args', *[a for p in parameters for a in ('-p', p)]] if parameters else []
+    with ManagedProcess([venv_script('safedrive-viz'), *args], name='viz') as process:
         peer = Peer()
         try:
             peer.wait_connected([peer.detections, peer.tracks, peer.danger],
@@ -68,6 +72,12 @@ def viz():
             yield peer, process
         finally:
             peer.close()
+
+
+@pytest.fixture
+def viz():
+    with running_viz() as running:
+        yield running
 
 
 def test_a_frame_becomes_image_markers_3d_markers_and_the_camera_tf(viz):
@@ -115,3 +125,47 @@ def test_invalid_danger_is_drawn_as_unknown_and_bad_values_do_not_kill_it(viz):
     assert len(red) == 2 * len(status)
     peer.send(STAMP_NS + 100_000_000, [car_track(4, 7.5)], None)   # no danger: kept
     assert process.process.poll() is None, process.output()
+
+
+def valid_danger():
+    return Danger(valid=True, max_danger=2.0,
+                  objects=[DangerObject(track_id=7, class_name='Car', danger=2.0)])
+
+
+def drawn_stamps(peer):
+    return [stamp_to_ns(m.header.stamp) for m in list(peer.got['image'])]
+
+
+def test_max_rate_hz_skips_frames_that_come_sooner_but_never_a_change_of_status():
+    with running_viz('max_rate_hz:=1.0') as (peer, process):
+        burst = [STAMP_NS + i * 33_000_000 for i in range(4)]   # 30 fps, within 0.1 s
+        for stamp in burst:
+            peer.send(stamp, [car_track(7, 12.0)], valid_danger())
+        peer.wait_until(lambda: peer.got['markers'], 'the first frame drawn')
+        invalid = STAMP_NS + 200_000_000
+        peer.send(invalid, [car_track(7, 11.9)], Danger(valid=False, invalid_reason='stale'))
+        peer.wait_until(lambda: invalid in drawn_stamps(peer), 'the change of status drawn')
+        time.sleep(1.2)   # longer than the 1 s period: the next frame is due again
+        later = STAMP_NS + 300_000_000
+        peer.send(later, [car_track(7, 11.8)], Danger(valid=False, invalid_reason='stale'))
+        peer.wait_until(lambda: later in drawn_stamps(peer), 'the frame after the period')
+        time.sleep(0.3)
+        # Of the burst only the first (the rest came within the period, same status).
+        assert drawn_stamps(peer) == [burst[0], invalid, later], process.output()
+        assert len(peer.got['markers']) == 3
+
+
+def test_max_rate_hz_zero_draws_every_frame():
+    with running_viz('max_rate_hz:=0.0') as (peer, process):
+        burst = [STAMP_NS + i * 33_000_000 for i in range(4)]
+        for stamp in burst:
+            peer.send(stamp, [car_track(7, 12.0)], valid_danger())
+        peer.wait_until(lambda: len(peer.got['image']) == len(burst), 'every frame drawn')
+        assert drawn_stamps(peer) == burst
+
+
+def test_a_negative_max_rate_is_refused_naming_the_parameter():
+    with ManagedProcess([venv_script('safedrive-viz'), '--ros-args', '-p',
+                         'max_rate_hz:=-1.0'], name='viz') as process:
+        assert process.process.wait(30) == 2
+    assert 'parameter max_rate_hz' in process.output() and 'out of range' in process.output()
