@@ -206,7 +206,8 @@ def measurement_noise(config, measurements, camera_xy_m=(-CAMERA_TO_BUMPER_M, 0.
     Where ranging reports sigmas they are used, and its longitudinal error is one of
     depth: it moves the point along the line of sight from the camera, so x and y errors
     are correlated (cov = sigma_x^2 * tan(bearing); ranging's lateral sigma holds the
-    tan(bearing) * sigma_x part). Else the model's, uncorrelated.
+    tan(bearing) * sigma_x part). Reported sigmas whose lateral part cannot hold that
+    are used as they are, uncorrelated; without sigmas, the model's, uncorrelated.
     """
     z = np.array([[m.longitudinal_m, m.lateral_m] for m in measurements]).reshape(-1, 2)
     model = np.column_stack(measurement_std(config, z[:, 0], z[:, 1])).reshape(-1, 2)
@@ -218,12 +219,18 @@ def measurement_noise(config, measurements, camera_xy_m=(-CAMERA_TO_BUMPER_M, 0.
     with np.errstate(divide='ignore', invalid='ignore'):
         tan_bearing = (z[:, 1] - camera_xy_m[1]) / (z[:, 0] - camera_xy_m[0])
     tan_bearing = np.where(both & np.isfinite(tan_bearing), tan_bearing, 0.0)
-    covariance = std[:, 0] ** 2 * tan_bearing
-    # The lateral variance holds the depth part; where a reported one is smaller, the
-    # depth part plus a floor (R stays positive definite).
-    std[:, 1] = np.where(both, np.sqrt(np.maximum(
-        std[:, 1] ** 2, (tan_bearing * std[:, 0]) ** 2 + LATERAL_RESIDUAL_STD_M ** 2)),
-        std[:, 1])
+    # The line-of-sight model holds where the reported lateral variance has room for the
+    # depth part plus the residual across the line of sight (ranging's own lateral sigma
+    # always does: it is built as hypot(tan(bearing) sigma_x, box and face terms)). Where
+    # it has not, the producer's lateral error is not the depth error's (a generator
+    # drawing x and y apart, another ranging): its sigmas are taken as they are,
+    # uncorrelated. Raising sigma_y to the depth part instead left only the 0.05 m residual
+    # across the line of sight, which made the tracker over-confident across it: a
+    # cyclist crossing 15-30 m ahead at a 27 deg bearing (0.7 m lateral noise drawn
+    # apart from 2 m of range noise) split into 3.4 tracks per run (danger suite).
+    line_of_sight = both & (std[:, 1] ** 2 >= (tan_bearing * std[:, 0]) ** 2
+                            + LATERAL_RESIDUAL_STD_M ** 2)
+    covariance = np.where(line_of_sight, std[:, 0] ** 2 * tan_bearing, 0.0)
     limit = 0.999 * std[:, 0] * std[:, 1]
     return std, np.clip(covariance, -limit, limit)
 
