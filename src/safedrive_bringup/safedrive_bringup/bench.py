@@ -13,8 +13,10 @@ hits every configuration alike:
 Per run: dropped frames (camera frames with no /danger of the same stamp), split into
 start-up drops (before the first answered frame) and steady drops (after it), the frames
 the detector itself never answered, per-stage and end-to-end latency (recorder clock),
-CPU of each node. Verdict per configuration: the highest rate at which this and every
-lower rate had no steady drop in every repetition. Prints the tables and writes them to
+CPU of each node over the replay (the player's own: while it played; it decodes the bag's
+images before the first frame, as a camera driver hands over raw frames). Verdict per
+configuration: the highest rate at which this and every lower rate had no steady drop in
+every repetition. Prints the tables and writes them to
 OUT/bench.txt.
 """
 import argparse
@@ -48,6 +50,8 @@ CONFIGS = {
     'int8-832-t2': {'precision': 'int8', 'input_width': 832, 'input_height': 256,
                     'band_height_px': 0, 'threads': 2},
 }
+RECORDED_TOPICS = ('/detections', '/ranged_objects', '/tracks', '/danger', '/eba/request',
+                   '/vehicle/twist')
 STARTUP_FRAMES = 10   # 1 s of camera frames at 10 Hz
 KITTI_FRAMES = Path('raw') / '2011_09_26' / '2011_09_26_drive_0052_sync' / 'image_02' / 'data'
 
@@ -91,9 +95,10 @@ def run_at_rate(session, bag, rate, out_dir, source_stamps):
     pids = session.node_pids()
     recording_dir = out_dir / f'rate_{rate:g}'
     shutil.rmtree(recording_dir, ignore_errors=True)
-    # Raw images are not recorded (writing 1.4 MB a frame would load the machine the graph
-    # runs on); the player logs when it published each one instead.
-    session.record(recording_dir, exclude=['/camera/image_raw'])
+    # Only what the tables need is recorded: not the raw images (writing 1.4 MB a frame would
+    # load the machine the graph runs on; the player logs when it published each one
+    # instead), nor /clock (about 40 messages a second more for the recorder to write).
+    session.record(recording_dir, topics=RECORDED_TOPICS)
     publish_log = out_dir / f'rate_{rate:g}_published.csv'
     pids['recorder'] = session.recorder.pid
     before = {name: cpu_seconds(pid) for name, pid in pids.items()}
@@ -103,7 +108,7 @@ def run_at_rate(session, bag, rate, out_dir, source_stamps):
                     for line in publish_log.read_text().splitlines()]
     wall_s = (max(published_ns) - min(published_ns)) * 1e-9 + 0.1035 / rate
     cpu = {name: 100.0 * (cpu_seconds(pid) - before[name]) / wall_s for name, pid in pids.items()}
-    cpu['player'] = 100.0 * session.player_cpu_s / wall_s
+    cpu['player'] = 100.0 * session.player_cpu_s / wall_s   # while playing (preloaded)
     session.stop_recording()
     recording = read_recording(recording_dir, keep=('danger',), publish_log=publish_log)
     summary = summarize(recording, source_stamps)

@@ -32,3 +32,33 @@ def test_drops_before_the_first_answer_are_start_up_within_a_second_only():
     nothing = SimpleNamespace(messages={'danger': {}}, received={'detections': {}})
     startup, steady, undetected = drop_counts(nothing, stamps)
     assert (startup, steady, undetected) == (STARTUP_FRAMES, 30 - STARTUP_FRAMES, 30)
+
+
+def test_a_run_records_only_what_the_tables_need_and_times_the_player_while_it_plays(
+        tmp_path):
+    """One real run (the repository's bag at rate 4, graph without viz): the recording
+    holds the tables' topics and no /clock or images; the player's CPU is that of its
+    playing (decoding done before), a part of its whole process's."""
+    import math
+    from pathlib import Path
+
+    from rosbags.rosbag2 import Reader
+    from safedrive_bringup.bench import RECORDED_TOPICS, run_at_rate
+    from safedrive_bringup.recording import source_image_stamps
+    from safedrive_bringup.session import GraphSession
+
+    bag = Path(__file__).resolve().parents[3] / 'bags' / 'kitti_2011_09_26_drive_0052'
+    stamps = source_image_stamps(bag)
+    with GraphSession(tmp_path, without=('viz',)) as session:
+        session.wait_until_connected()
+        run = run_at_rate(session, bag, 4.0, tmp_path, stamps)
+        total_s, playing_s = session.player_total_cpu_s, session.player_cpu_s
+    with Reader(tmp_path / 'rate_4') as reader:
+        recorded = {c.topic for c in reader.connections}
+    assert {'/detections', '/ranged_objects', '/tracks', '/danger'} <= recorded
+    assert recorded <= set(RECORDED_TOPICS), recorded
+    rows = (tmp_path / 'rate_4_published.csv').read_text().splitlines()
+    assert len([r for r in rows if r.startswith('/camera/image_raw,')]) == len(stamps)
+    assert 0.0 < playing_s < total_s, (playing_s, total_s)
+    assert math.isfinite(run['cpu_percent']['player'])
+    assert run['summary']['latency']['end to end (image -> danger)'][0] > 0
