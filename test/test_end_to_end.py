@@ -21,6 +21,7 @@ from rosbags.rosbag2 import Reader
 from safedrive_bringup.recording import read_recording, source_image_stamps
 from safedrive_bringup.report import write_report
 from safedrive_bringup.session import executable, GraphSession
+from safedrive_common.params import file_section
 from safedrive_common.stamps import stamp_to_ns as stamp_ns
 
 FRAMES = 30   # 3 s of drive 0052: the ego car visibly closes in on the lead car
@@ -160,7 +161,9 @@ def test_the_recording_holds_overlays_markers_and_tf_that_decode(run):
     stamps = {stamp_ns(m.header.stamp) for _, m in image_markers}
     assert stamps <= set(images) | set(recording.messages['tracks'])
     answered = [s for s in images if s in recording.messages['danger']]
-    assert len(stamps & set(answered)) >= len(answered) - 1, 'an overlay per answered frame'
+    unexplained = undrawn_beyond_display_rate(answered, stamps, recording.received['danger'])
+    assert len(unexplained) <= 1, f'answered frames without an overlay: {unexplained}'
+    assert len(stamps & set(answered)) >= len(answered) // 2
     assert all(m.header.frame_id == 'camera_optical_frame' and m.type == 2   # LINE_LIST
                and len(m.points) == len(m.outline_colors) for _, m in image_markers)
     assert sum(len(m.points) for _, m in image_markers) > 0
@@ -174,7 +177,10 @@ def test_the_recording_holds_overlays_markers_and_tf_that_decode(run):
             assert cubes == {t.id for t in tracks.tracks}
             assert all(m.header.frame_id == 'base_link' for m in markers[1:])
             checked += 1
-    assert checked >= len(answered) - 1
+    unexplained = undrawn_beyond_display_rate(answered, set(by_stamp),
+                                              recording.received['danger'])
+    assert len(unexplained) <= 1, f'answered frames without 3D markers: {unexplained}'
+    assert checked >= len(answered) // 2
     edges = {(t.header.frame_id, t.child_frame_id) for _, m in topics['/tf_static']
              for t in m.transforms}
     # the viz node's mount edge, and the bag's KITTI chain replayed latched by the player
@@ -189,6 +195,24 @@ def test_the_recording_holds_overlays_markers_and_tf_that_decode(run):
     layout = json.loads(LAYOUT.read_text())
     shown = {LAYOUT_TOPIC.match(path).group(0) for path in _layout_topics(layout)}
     assert shown <= set(offered), f'layout topics not recorded: {shown - set(offered)}'
+
+
+VIZ_MAX_RATE_HZ = file_section(Path(__file__).resolve().parents[1] / 'src' / 'safedrive_viz'
+                               / 'config' / 'params.yaml', 'viz')['max_rate_hz']
+
+
+def undrawn_beyond_display_rate(answered, drawn, danger_received_ns):
+    """Answered frames that viz did not draw although the display rate (max_rate_hz, steady
+    clock) allowed it: their danger reached the recorder more than 1 / max_rate_hz (plus
+    scheduling slack) after the last drawn frame's."""
+    min_gap_ns = 1e9 / VIZ_MAX_RATE_HZ + 40e6
+    last_drawn_ns, unexplained = None, []
+    for stamp in answered:
+        if stamp in drawn:
+            last_drawn_ns = danger_received_ns[stamp]
+        elif last_drawn_ns is None or danger_received_ns[stamp] - last_drawn_ns > min_gap_ns:
+            unexplained.append(stamp)
+    return unexplained
 
 
 LAYOUT = Path(__file__).resolve().parents[1] / 'src' / 'safedrive_bringup' / 'config' \
