@@ -2,15 +2,19 @@
 """The safedrive-detect node: camera/image_raw -> detections (safedrive_msgs/Detection2DArray).
 
 Thin wrapper around safedrive_detect.detector: parameters, message conversion, logging.
+The image subscription is raw: the pixels are read as a view of the serialized bytes
+(safedrive_common.image.image_from_cdr), not copied by rclpy's deserialization.
 """
 import os
 import re
 
+from builtin_interfaces.msg import Time
 import numpy as np
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos_overriding_options import QoSOverridingOptions
-from safedrive_common.image import array_to_image, CHANNELS, image_to_rgb, ImageFormatError
+from safedrive_common.image import (array_to_image, CHANNELS, image_from_cdr, image_to_rgb,
+                                    ImageFormatError)
 from safedrive_common.node_main import NodeConfigurationError, run_node
 from safedrive_common.params import declare, declare_all
 from safedrive_common.qos import IMAGE_PUBLISHER_QOS, IMAGE_SUBSCRIBER_QOS, RESULT_QOS
@@ -19,6 +23,7 @@ from safedrive_detect.detector import Detector, DetectorConfig
 from safedrive_detect.stream import FrameGaps
 from safedrive_msgs.msg import Detection2D, Detection2DArray
 from sensor_msgs.msg import Image
+from std_msgs.msg import Header
 
 DEFAULTS = DetectorConfig()
 PARAMETERS = (
@@ -124,7 +129,7 @@ class DetectNode(Node):
         self.create_subscription(
             Image, 'camera/image_raw', self.on_image, IMAGE_SUBSCRIBER_QOS,
             event_callbacks=SubscriptionEventCallbacks(message_lost=self.on_images_lost),
-            qos_overriding_options=QoSOverridingOptions.with_default_policies())
+            qos_overriding_options=QoSOverridingOptions.with_default_policies(), raw=True)
         config = self.detector.config
         self.get_logger().info(
             f'ready: model {self.detector.model_path}, input {config.input_width}x'
@@ -143,8 +148,15 @@ class DetectNode(Node):
             'a congested link',
             throttle_duration_sec=2.0)
 
-    def on_image(self, msg):
-        missing = self.gaps.add(stamp_to_ns(msg.header.stamp))
+    def on_image(self, data):
+        try:
+            msg = image_from_cdr(data)
+        except ImageFormatError as error:
+            self.get_logger().warning(f'rejected image: {error}', throttle_duration_sec=5.0)
+            return
+        header = Header(stamp=Time(sec=msg.stamp_sec, nanosec=msg.stamp_nanosec),
+                        frame_id=msg.frame_id)
+        missing = self.gaps.add(stamp_to_ns(header.stamp))
         if missing:
             period_ms = self.gaps.period_ns() / 1e6
             self.get_logger().warning(
@@ -171,12 +183,12 @@ class DetectNode(Node):
                                     throttle_duration_sec=5.0)
             return
         out = Detection2DArray()
-        out.header = msg.header
+        out.header = header
         out.detections = [to_message(d) for d in detections]
         self.publisher.publish(out)
         if self.debug_publisher is not None:
             self.debug_publisher.publish(
-                array_to_image(draw_detections(rgb, detections), 'rgb8', msg.header))
+                array_to_image(draw_detections(rgb, detections), 'rgb8', header))
 
 
 def main(args=None):
