@@ -107,14 +107,18 @@ def run_at_rate(session, bag, rate, out_dir, source_stamps):
     published_ns = [int(line.rsplit(',', 1)[1])
                     for line in publish_log.read_text().splitlines()]
     wall_s = (max(published_ns) - min(published_ns)) * 1e-9 + 0.1035 / rate
-    cpu = {name: 100.0 * (cpu_seconds(pid) - before[name]) / wall_s for name, pid in pids.items()}
-    cpu['player'] = 100.0 * session.player_cpu_s / wall_s   # while playing (preloaded)
+    cpu_s = {name: cpu_seconds(pid) - before[name] for name, pid in pids.items()}
+    cpu_s['player'] = session.player_cpu_s   # while playing (the bag was preloaded)
+    cpu = {name: 100.0 * seconds / wall_s for name, seconds in cpu_s.items()}
+    # Per camera frame: robust to the machine's other load, unlike the drop counts.
+    cpu_ms = {name: 1e3 * seconds / len(source_stamps) for name, seconds in cpu_s.items()}
     session.stop_recording()
     recording = read_recording(recording_dir, keep=('danger',), publish_log=publish_log)
     summary = summarize(recording, source_stamps)
     startup, steady, undetected = drop_counts(recording, source_stamps)
     return {'rate': rate, 'fps': 10.0 * rate, 'summary': summary, 'cpu_percent': cpu,
-            'startup_drops': startup, 'steady_drops': steady, 'undetected': undetected}
+            'cpu_ms_per_frame': cpu_ms, 'startup_drops': startup, 'steady_drops': steady,
+            'undetected': undetected}
 
 
 def detect_parameters(overrides):
@@ -219,6 +223,20 @@ def format_tables(results, rates, frames, repeats):
                 f'{_median([e[1] for e in e2e]):>9.1f}{_median([e[2] for e in e2e]):>9.1f}  '
                 + ''.join(f"{_median([r['cpu_percent'].get(n, np.nan) for r in runs]):>9.0f}"
                           for n in columns))
+    lines += ['', 'CPU per camera frame [ms] (medians over repetitions; graph: its processes, '
+              'without the player and recorder)',
+              f'{"config":<16}{"rate":>5}{"fps":>5}' + ''.join(f'{n[:8]:>9}' for n in columns)
+              + f'{"graph":>9}']
+    for name, result in results.items():
+        for rate in rates:
+            runs = [r for rs in result['rounds'] for r in rs if r['rate'] == rate]
+            if not runs:
+                continue
+            per = {n: _median([r['cpu_ms_per_frame'].get(n, np.nan) for r in runs])
+                   for n in columns}
+            graph = sum(v for n, v in per.items() if n not in TOOLS and np.isfinite(v))
+            lines.append(f'{name:<16}{rate:>5g}{10 * rate:>5.0f}'
+                         + ''.join(f'{per[n]:>9.1f}' for n in columns) + f'{graph:>9.1f}')
     first = next(iter(results.values()))
     base = next((r for rs in first['rounds'] for r in rs if r['rate'] == rates[0]), None)
     if base is not None:
