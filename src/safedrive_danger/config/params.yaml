@@ -27,6 +27,7 @@
     ttc_no_danger_s: 6.0
     warning_deceleration_levels_mps2: [3.4, 5.0, 6.5]
     deceleration_no_danger_mps2: 1.0
+    time_min_deceleration_mps2: 1.0
     eba_deceleration_mps2: 6.0
     brake_latency_s: 0.3
     significance_sigma: 1.0

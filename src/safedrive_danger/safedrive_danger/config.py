@@ -95,6 +95,13 @@ class DangerConfig:
     deceleration_no_danger_mps2: float = _param(
         1.0, 'default: required deceleration [m/s^2] below which it adds no danger',
         'this project')
+    time_min_deceleration_mps2: float = _param(
+        1.0, 'default: the time score counts only when the driver, braking after '
+        'reaction_time_s, needs at least this deceleration [m/s^2] (at the confidence '
+        'of the level) to avoid the impact: a short time to impact that gentle braking solves '
+        '(a queue, a stop-and-go lead a few metres ahead) is no warning; 0 disables',
+        'this project: Euro NCAP CCRm 30 km/h (closing 2.8 m/s) asks for a warning at TTC '
+        '2.1 s, where 1.26 m/s^2 avoids; KITTI 0052 (README)')
     eba_deceleration_mps2: float = _param(
         6.0, 'default: EBA (D = 10) when braking after brake_latency_s needs this '
         'deceleration [m/s^2]', 'this project: below mu*g = 7.85 m/s^2 of the paper')

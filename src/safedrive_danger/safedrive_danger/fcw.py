@@ -18,7 +18,8 @@ a fit to the track's own range measurements (history.RangeFit). The score at a l
 highest of
 - a time score: time to impact (with the lead's deceleration, and the lead stopping when
   the ego speed is known) divided by the class vulnerability, through `ttc_levels_s`
-  onto D = 7, 8, 9, 10;
+  onto D = 7, 8, 9, 10, when avoiding the impact needs at least
+  `time_min_deceleration_mps2` of braking after the reaction time;
 - a warning score: the deceleration the ego needs when the driver brakes after
   `reaction_time_s`, through `warning_deceleration_levels_mps2` onto D = 7, 8, 9;
 - an EBA score: 10 when braking after `brake_latency_s` needs `eba_deceleration_mps2`;
@@ -150,10 +151,13 @@ def time_score(ttc_s, config):
                            [10.0, 9.0, 8.0, 7.0, 0.0])) if math.isfinite(ttc_s) else 0.0
 
 
-def deceleration_score(gap_m, closing_mps, accel_mps2, ego_speed_mps, config):
-    """max(warning score from the driver's required deceleration, EBA score)."""
-    driver = required_deceleration_mps2(gap_m, closing_mps, accel_mps2,
-                                        config.reaction_time_s, ego_speed_mps)
+def deceleration_score(gap_m, closing_mps, accel_mps2, ego_speed_mps, config, driver=None):
+    """max(warning score from the driver's required deceleration, EBA score).
+
+    `driver`: the driver's required deceleration when the caller has it already."""
+    if driver is None:
+        driver = required_deceleration_mps2(gap_m, closing_mps, accel_mps2,
+                                            config.reaction_time_s, ego_speed_mps)
     l1, l2, l3 = config.warning_deceleration_levels_mps2
     warning = float(np.interp(min(driver, 1e6), [config.deceleration_no_danger_mps2, l1, l2,
                                                  l3], [0.0, 7.0, 8.0, 9.0]))
@@ -224,7 +228,24 @@ def combine(tracked, fitted, union=True, consistency_sigma=2.0):
     return (0.5 * (a + b), 0.5 * abs(a - b) + max(sa, sb)) if union else tracked
 
 
-def kinematics(obj, accel, config, fit=None, crossing_frames=None):
+# A braking lead does not reverse: an onset fit whose closing speed now exceeds the ego
+# speed by more than this many of its sigma describes no braking lead (on the suite: three
+# heavy-tail size-cue ranges in a row read as a lead 3.7 m ahead braking at 12 m/s^2 while
+# backing towards a creeping ego at 28 km/h).
+ONSET_PLAUSIBILITY_SIGMA = 2.0
+
+
+def braking_onset(fit, ego_speed_mps):
+    """Does the fit's braking onset describe a physically possible braking lead?"""
+    if not math.isfinite(fit.onset_s):
+        return False
+    if ego_speed_mps is None:
+        return True
+    return fit.onset_closing_mps - ONSET_PLAUSIBILITY_SIGMA * fit.onset_closing_std_mps \
+        <= ego_speed_mps
+
+
+def kinematics(obj, accel, config, fit=None, crossing_frames=None, ego_speed_mps=None):
     """Kinematics of one object.
 
     `accel`: (closing acceleration, std) from the tracked velocity; `fit`: a
@@ -233,6 +254,7 @@ def kinematics(obj, accel, config, fit=None, crossing_frames=None):
     `crossing_frames`: a one-element list with the number of consecutive earlier frames
     in which this track's lateral speed was significant (updated here); the speed is used
     only from `crossing_persistence_frames` on. None: no persistence required.
+    `ego_speed_mps` (None: unknown) checks that a braking onset is physically possible.
     """
     gap = (obj.longitudinal_m, obj.longitudinal_std_m)
     closing = (-obj.velocity_longitudinal_mps, obj.velocity_longitudinal_std_mps)
@@ -246,15 +268,18 @@ def kinematics(obj, accel, config, fit=None, crossing_frames=None):
     lateral_speed = (obj.velocity_lateral_mps, obj.velocity_lateral_std_mps)
     if fit is not None:
         gap = combine(gap, (fit.gap_m, fit.gap_std_m))
-        closing = combine(closing, (fit.closing_mps, fit.closing_std_mps), union=False)
         limit = config.acceleration_limit_mps2
-        fitted_accel = (max(min(fit.accel_mps2, limit), -limit), fit.accel_std_mps2)
-        if math.isfinite(fit.onset_s):
+        if braking_onset(fit, ego_speed_mps):
             # A braking onset beyond onset_sigma (the matched filter): its deceleration,
             # which the tracked closing speed (a constant-velocity filter) only lags behind.
-            accel = fitted_accel
-        elif math.isfinite(accel[1]):      # not on a track too young for the tracked one
-            accel = combine(accel, fitted_accel, union=False)
+            closing = combine(closing, (fit.onset_closing_mps, fit.onset_closing_std_mps),
+                              union=False)
+            accel = (max(min(fit.onset_accel_mps2, limit), -limit), fit.onset_accel_std_mps2)
+        else:
+            closing = combine(closing, (fit.closing_mps, fit.closing_std_mps), union=False)
+            if math.isfinite(accel[1]):    # not on a track too young for the tracked one
+                accel = combine(accel, (max(min(fit.accel_mps2, limit), -limit),
+                                        fit.accel_std_mps2), union=False)
         lateral = combine(lateral, (fit.lateral_m, fit.lateral_std_m))
         lateral_speed = combine(lateral_speed, (fit.lateral_speed_mps,
                                                 fit.lateral_speed_std_mps), union=False)
@@ -328,8 +353,14 @@ def level_score(kin, level, ego_speed_mps, vulnerability, config):
         impact_speed = min(impact_speed, ego_speed_mps)
     if level > 0 and impact_speed < config.min_closing_speed_mps:
         return 0.0      # an impact this slow is a bump: level 1 at most
-    score = max(time_score(tti / vulnerability, config),
-                deceleration_score(gap, closing, accel, ego_speed_mps, config))
+    # A short time to impact counts only when avoiding it takes real braking: on KITTI 0052
+    # the ego creeps at 2 m/s behind a car 5 m ahead whose closing speed reads up to 1.9 m/s
+    # (TTC 2.6 s), which 0.6 m/s^2 after a second's reaction avoids.
+    driver = required_deceleration_mps2(gap, closing, accel, config.reaction_time_s,
+                                        ego_speed_mps)
+    timing = time_score(tti / vulnerability, config) \
+        if driver >= config.time_min_deceleration_mps2 else 0.0
+    score = max(timing, deceleration_score(gap, closing, accel, ego_speed_mps, config, driver))
     return min(score, LEVEL_TOPS[level])
 
 
@@ -366,12 +397,15 @@ def evaluate_object(obj, ego_speed_mps, accel, config, fit=None, crossing_frames
         zone = ZONE_IGNORED      # alongside or behind the bumper: no forward collision
     if zone == ZONE_IGNORED or (not obj.confirmed and not config.use_tentative_tracks):
         return _result(obj, zone, CRITERION_NONE, 0.0, None, math.inf)
-    kin = kinematics(obj, accel, config, fit, crossing_frames)
+    kin = kinematics(obj, accel, config, fit, crossing_frames, ego_speed_mps)
     k1 = config.level_confidence_sigma[0]
     tti = time_to_impact_s(kin.gap_m, significant_closing(kin, k1, config),
                            significant_accel(kin, k1, config), ego_speed_mps)
     proximity = proximity_score(obj, zone, config)
-    if not velocity_known(obj, config):
+    # Known when the closing speed used is precise enough, the tracker's or the range fit's
+    # (on the suite one lateral outlier inflated the tracker's sigma to 5.9 m/s for 0.5 s
+    # on the NHTSA stopped lead while the fit had 21.8 +- 3.3 m/s).
+    if not (velocity_known(obj, config) or kin.closing_std_mps <= config.max_velocity_std_mps):
         return _result(obj, zone, CRITERION_DISTANCE, proximity, kin, tti)
     vulnerability = config.vulnerability_of(obj.class_name)
     levels = [level_score(kin, level, ego_speed_mps, vulnerability, config)

@@ -12,7 +12,7 @@ large and so is sigma_a; the decision of when a is significant is left to the ca
 (fcw.py, one confidence per level).
 """
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 import math
 
 import numpy as np
@@ -81,11 +81,16 @@ class RangeFit:
     fitted with x = x0 - c t - a (t - t0)^2 / 2 after an onset t0 (constant speed before),
     for every frame time t0 of the window; the t0 with the largest a / sigma_a wins. The
     search over onsets finds a large a / sigma_a by chance on a steady lead, so the result
-    counts only beyond `onset_sigma`; then its a, sigma_a and closing speed now are the
-    estimate (RangeFitResult.onset_s set). A per-object range bias, constant over the run,
-    goes into x0 and hides nothing; so the fits' sigma is scaled by the scatter of their
-    own residuals (reduced chi^2, at least `min_noise_share` of the reported variance),
-    which measures the per-frame part of the reported sigma.
+    counts only beyond `onset_sigma`; then its a, sigma_a and closing speed now come
+    with the result (RangeFitResult.onset_*), for the caller to use (fcw.py). A
+    per-object range bias, constant over the run, goes into x0 and hides nothing; so the
+    fits' sigma is scaled by the scatter of their own residuals (reduced chi^2, at least
+    `min_noise_share` of the reported variance), which measures the per-frame part of
+    the reported sigma.
+
+    Each new measurement is first checked against the track's last fit (_Track.add): a
+    heavy-tail error at the newest point is kept out of every fit. The lateral position
+    is carried from the newest point to now only by a significant slope (_lateral).
     """
 
     def __init__(self, window_s, min_points=6, min_span_s=0.6, model_sigma=2.0,
@@ -113,19 +118,23 @@ class RangeFit:
                 del self._tracks[track_id]
         result = {}
         for track_id, sample in samples.items():
-            history = self._tracks.setdefault(track_id, deque())
+            track = self._tracks.setdefault(track_id, _Track())
+            history = track.history
             if sample is not None:
-                history.append((stamp_s,) + tuple(sample))
+                track.add(stamp_s, sample, self.outlier_sigma)
             keep_s = max(self.window_s, self.onset_window_s)
             while history and history[0][0] < stamp_s - keep_s - 1e-6:
                 history.popleft()
             recent = [h for h in history if h[0] >= stamp_s - self.window_s - 1e-6]
             fit = self._fit(recent, stamp_s)
+            track.last_fit = (stamp_s, fit)
             if fit is not None and self.onset_window_s > 0.0:
-                onset = self._onset(history, stamp_s)
+                onset = self._onset([h for h in history if h[5]], stamp_s)
                 if onset is not None:
-                    fit.onset_s, fit.accel_mps2, fit.accel_std_mps2, closing = onset
-                    fit.closing_mps, fit.closing_std_mps = closing
+                    t0, accel, accel_std, (closing, closing_std) = onset
+                    fit = replace(fit, onset_s=t0, onset_accel_mps2=accel,
+                                  onset_accel_std_mps2=accel_std, onset_closing_mps=closing,
+                                  onset_closing_std_mps=closing_std)
             result[track_id] = fit
         return result
 
@@ -136,6 +145,14 @@ class RangeFit:
             return 1.0
         chi2 = float(np.sum((residual / sigma) ** 2)) / dof
         return math.sqrt(min(max(chi2, self.min_noise_share), 1.0 / self.min_noise_share))
+
+    def _noise_scales(self, residuals, sigma, parameters):
+        """_noise_scale of each row of `residuals` (one fit per row)."""
+        dof = residuals.shape[1] - parameters
+        if self.min_noise_share >= 1.0 or dof < 4:
+            return np.ones(residuals.shape[0])
+        chi2 = np.sum((residuals / sigma[None, :]) ** 2, axis=1) / dof
+        return np.sqrt(np.clip(chi2, self.min_noise_share, 1.0 / self.min_noise_share))
 
     def _onset(self, history, stamp_s):
         """(onset time rel. now, a, sigma_a, (closing now, sigma)) of the best braking
@@ -151,23 +168,30 @@ class RangeFit:
         keep = np.abs(residual) <= self.outlier_sigma * sigma * self._noise_scale(
             residual, sigma, 2)
         t, x, sigma = t[keep], x[keep], sigma[keep]
-        best = None
-        for t0 in t[(t <= -self.onset_min_after_s + 1e-6) & (t > t.min() + 0.3)]:
-            after = np.maximum(t - t0, 0.0)
-            design = np.column_stack([np.ones_like(t), t, -0.5 * after ** 2]) / sigma[:, None]
-            normal = design.T @ design
-            if np.linalg.cond(normal) > 1e12:
-                continue
-            cov = np.linalg.inv(normal)
-            coef = cov @ design.T @ (x / sigma)
-            model = np.column_stack([np.ones_like(t), t, -0.5 * after ** 2]) @ coef
-            cov = cov * self._noise_scale(x - model, sigma, 3) ** 2
-            z = coef[2] / math.sqrt(cov[2, 2])
-            if best is None or z > best[0]:
-                best = (z, t0, coef, cov)
-        if best is None or best[0] < self.onset_sigma:
+        # Every candidate onset at once (one 3x3 system per onset; a loop over ~25 onsets
+        # cost most of the danger node's CPU).
+        onsets = t[(t <= -self.onset_min_after_s + 1e-6) & (t > t.min() + 0.3)]
+        if len(onsets) == 0:
             return None
-        _, t0, coef, cov = best
+        after = np.maximum(t[None, :] - onsets[:, None], 0.0)
+        model = np.stack([np.ones_like(after), np.broadcast_to(t, after.shape),
+                          -0.5 * after ** 2], axis=2)               # (onsets, points, 3)
+        design = model / sigma[None, :, None]
+        normal = np.einsum('kni,knj->kij', design, design)
+        usable = np.linalg.cond(normal) <= 1e12
+        if not usable.any():
+            return None
+        model, design, normal = model[usable], design[usable], normal[usable]
+        onsets = onsets[usable]
+        cov = np.linalg.inv(normal)
+        coef = np.einsum('kij,knj,n->ki', cov, design, x / sigma)
+        residual = x[None, :] - np.einsum('kni,ki->kn', model, coef)
+        cov = cov * self._noise_scales(residual, sigma, 3)[:, None, None] ** 2
+        z = coef[:, 2] / np.sqrt(cov[:, 2, 2])
+        k = int(np.argmax(z))      # the first of equal ones, as a loop with '>' keeps
+        if z[k] < self.onset_sigma:
+            return None
+        t0, coef, cov = float(onsets[k]), coef[k], cov[k]
         # Closing now: -(dx/dt at 0) = -(c1 + a t0) with t0 < 0.
         grad = np.array([0.0, -1.0, -t0])
         closing = (float(-(coef[1] + coef[2] * t0)), float(math.sqrt(grad @ cov @ grad)))
@@ -176,25 +200,16 @@ class RangeFit:
     def _fit(self, history, stamp_s):
         if len(history) < self.min_points or history[-1][0] - history[0][0] < self.min_span_s:
             return None
-        t, x, sigma, y, y_sigma = (np.array(v, float) for v in zip(*history))
+        t, x, sigma, y, y_sigma, x_ok, y_ok = (np.array(v, float) for v in zip(*history))
         t = t - stamp_s
         lateral = None
-        if np.all(np.isfinite(y_sigma)) and np.all(y_sigma > 0.0):
-            lateral = _weighted_fit(t, y, y_sigma, 2)
-            if lateral is not None:
-                # Lateral errors are heavy-tailed too (held-out: 4-16 % beyond 3 sigma):
-                # drop the points off the line by more than outlier_sigma, once.
-                inside = np.abs(y - np.polyval(lateral[0][::-1], t)) \
-                    <= self.outlier_sigma * y_sigma
-                if self.min_points <= inside.sum() < len(t):
-                    lateral = _weighted_fit(t[inside], y[inside], y_sigma[inside], 2)
-                if lateral is not None and inside.sum() >= self.min_points:
-                    # Never more certain than the residual scatter says (tail points
-                    # inside the 3-sigma cut widen it): sigma x max(1, sqrt(chi^2 / dof)).
-                    res = y[inside] - np.polyval(lateral[0][::-1], t[inside])
-                    chi2 = float(np.sum((res / y_sigma[inside]) ** 2)) / max(
-                        int(inside.sum()) - 2, 1)
-                    lateral = lateral[0], lateral[1] * max(chi2, 1.0)
+        y_ok = y_ok > 0.5
+        if np.all(np.isfinite(y_sigma)) and np.all(y_sigma > 0.0) \
+                and y_ok.sum() >= self.min_points:
+            lateral = self._lateral(t[y_ok], y[y_ok], y_sigma[y_ok])
+        t, x, sigma = t[x_ok > 0.5], x[x_ok > 0.5], sigma[x_ok > 0.5]
+        if len(t) < self.min_points or t[-1] - t[0] < self.min_span_s:
+            return None
         keep = np.ones(len(t), bool)
         for _ in range(2):
             fit = _weighted_fit(t[keep], x[keep], sigma[keep], 3)
@@ -218,12 +233,45 @@ class RangeFit:
         lateral_m, lateral_std = math.nan, math.inf
         lateral_speed, lateral_speed_std = math.nan, math.inf
         if lateral is not None:
-            lateral_m, lateral_std = lateral[0][0], math.sqrt(lateral[1][0, 0])
-            lateral_speed, lateral_speed_std = lateral[0][1], math.sqrt(lateral[1][1, 1])
+            (lateral_m, lateral_std), (coef, lateral_cov) = lateral
+            lateral_speed, lateral_speed_std = coef[1], math.sqrt(lateral_cov[1, 1])
+        chosen = (q, q_cov) if abs(accel) > self.model_sigma * accel_std else (p, p_cov)
         return RangeFitResult(
             float(c0), float(math.sqrt(cov[0, 0])), float(-c1), float(math.sqrt(cov[1, 1])),
             float(accel), float(accel_std), float(lateral_m), float(lateral_std),
-            float(lateral_speed), float(lateral_speed_std))
+            float(lateral_speed), float(lateral_speed_std), range_model=chosen,
+            lateral_model=None if lateral is None else lateral[1])
+
+    def _lateral(self, t, y, y_sigma):
+        """((lateral now, sigma), (line coefficients, covariance)) of the lateral positions,
+        or None.
+
+        Lateral errors are heavy-tailed too (held-out: 4-16 % beyond 3 sigma): points off
+        the line by more than outlier_sigma are dropped, once, and the line is never more
+        certain than its residual scatter says (tail points inside the cut widen it):
+        sigma x max(1, sqrt(chi^2 / dof)). The position now is the line's value at the
+        newest point, carried on to now only by a slope beyond model_sigma: a coasting
+        track's position is not moved by a slope the data do not show (on the suite a
+        parked car 2.2 m aside was carried 0.3 s into the path by an insignificant one).
+        """
+        line = _weighted_fit(t, y, y_sigma, 2)
+        if line is None:
+            return None
+        inside = np.abs(y - np.polyval(line[0][::-1], t)) <= self.outlier_sigma * y_sigma
+        if inside.sum() < self.min_points:
+            return None
+        if inside.sum() < len(t):
+            line = _weighted_fit(t[inside], y[inside], y_sigma[inside], 2)
+            if line is None:
+                return None
+        res = y[inside] - np.polyval(line[0][::-1], t[inside])
+        chi2 = float(np.sum((res / y_sigma[inside]) ** 2)) / max(int(inside.sum()) - 2, 1)
+        coef, cov = line[0], line[1] * max(chi2, 1.0)
+        newest = float(t[inside].max())
+        if abs(coef[1]) > self.model_sigma * math.sqrt(cov[1, 1]):
+            newest = 0.0
+        v = np.array([1.0, newest])
+        return (float(v @ coef), float(math.sqrt(v @ cov @ v))), (coef, cov)
 
 
 @dataclass
@@ -241,6 +289,80 @@ class RangeFitResult:
     lateral_speed_mps: float
     lateral_speed_std_mps: float
     onset_s: float = math.nan     # braking onset found (rel. now, < 0); nan: none
+    # The onset fit's closing acceleration and closing speed now, with their sigma.
+    onset_accel_mps2: float = math.nan
+    onset_accel_std_mps2: float = math.inf
+    onset_closing_mps: float = math.nan
+    onset_closing_std_mps: float = math.inf
+    # (coefficients, covariance) of the range polynomial chosen and of the lateral line,
+    # in time since this fit's stamp; None: not fitted.
+    range_model: tuple = field(default=None, repr=False, compare=False)
+    lateral_model: tuple = field(default=None, repr=False, compare=False)
+
+
+class _Track:
+    """One track's measurement history: (t, range, sigma, lateral, sigma, range ok,
+    lateral ok), and the last fit.
+
+    A new measurement that the track's own last fit predicts off by more than
+    outlier_sigma (its sigma and the prediction's together) is kept out of the fits: a
+    single heavy-tail error at the newest point would otherwise bend the fit to itself
+    (the newest point has the most leverage; on the suite a size-cue range of 0.0 m for a
+    car 3.7 m ahead read as braking at 10 m/s^2 in a queue, and a lateral error of 2.5 m
+    put a parked car into the path). RESTART_OUTLIERS in a row off on the same side are
+    a change of the object (a track taking over another one), not outliers: the history
+    restarts from them (two in a row happen: the suite's lateral tails, 4 % of frames near
+    the camera, gave two in a row beside a parked car).
+    """
+
+    RESTART_OUTLIERS = 3
+
+    def __init__(self):
+        self.history = deque()
+        self.last_fit = None          # (stamp, RangeFitResult or None)
+        self._off = [0, 0]            # consecutive outliers per axis, signed by their side
+
+    def add(self, stamp_s, sample, outlier_sigma):
+        x, x_sigma, y, y_sigma = sample
+        ok = [True, True]
+        if self.last_fit is not None and self.last_fit[1] is not None:
+            dt = stamp_s - self.last_fit[0]
+            fit = self.last_fit[1]
+            for axis, (value, sigma, model) in enumerate(
+                    ((x, x_sigma, fit.range_model), (y, y_sigma, fit.lateral_model))):
+                z = _prediction_z(model, dt, value, sigma)
+                if abs(z) <= outlier_sigma:
+                    self._off[axis] = 0
+                    continue
+                side = 1 if z > 0.0 else -1
+                run = self._off[axis] + side if self._off[axis] * side > 0 else side
+                if abs(run) >= self.RESTART_OUTLIERS:
+                    self._restart(axis, self.RESTART_OUTLIERS - 1)
+                    self._off[axis] = 0
+                else:
+                    ok[axis] = False
+                    self._off[axis] = run
+        self.history.append((stamp_s, x, x_sigma, y, y_sigma, ok[0], ok[1]))
+
+    def _restart(self, axis, newest):
+        """Only the `newest` stored measurements (and the one being added) count on `axis`."""
+        column = 5 + axis
+        entries = list(self.history)
+        for i, entry in enumerate(entries):
+            flag = i >= len(entries) - newest
+            entries[i] = entry[:column] + (flag,) + entry[column + 1:]
+        self.history = deque(entries)
+
+
+def _prediction_z(model, dt, value, sigma):
+    """(value - prediction) / its sigma for a polynomial model dt after its stamp; 0 when
+    there is no model or no sigma."""
+    if model is None or not (math.isfinite(value) and math.isfinite(sigma)):
+        return 0.0
+    coef, cov = model
+    v = dt ** np.arange(len(coef))
+    variance = sigma ** 2 + float(v @ cov @ v)
+    return float((value - v @ coef) / math.sqrt(variance)) if variance > 0.0 else 0.0
 
 
 def _weighted_fit(t, x, sigma, terms):

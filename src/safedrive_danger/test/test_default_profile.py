@@ -25,8 +25,8 @@ def obj(gap, closing, lateral=0.0, cls='Car', gap_std=0.2, closing_std=0.3, late
                          lateral_std_m=lateral_std, **kw)
 
 
-def evaluate(o, ego, accel=KNOWN):
-    return evaluate_object(o, ego, accel, CONFIG)
+def evaluate(o, ego, accel=KNOWN, config=CONFIG):
+    return evaluate_object(o, ego, accel, config)
 
 
 def test_time_to_impact_constant_speed_and_braking_lead():
@@ -90,7 +90,23 @@ def test_standing_queue_noise_gives_no_eba_and_nothing_above_level_1():
     # 2.5 m ahead, 2 +- 0.3 m/s: significant, but a standing ego has nothing to brake.
     near = obj(2.5, 2.0, closing_std=0.3, gap_std=0.5)
     assert evaluate(near, 0.0).haptic_level == LEVEL_1
-    assert evaluate(near, 2.0).haptic_level >= 2          # the same while the ego moves
+    # The same while the ego moves: at 1.5 sigma (gap 3.25 m, closing 1.55 m/s) braking at
+    # 0.7 m/s^2 after a second avoids it (below time_min_deceleration_mps2): level 1; with
+    # sharper estimates (2.8 m, 1.7 m/s: 1.3 m/s^2 needed) level 2.
+    assert evaluate(near, 2.0).haptic_level == LEVEL_1
+    sharp = obj(2.5, 2.0, closing_std=0.2, gap_std=0.2)
+    assert evaluate(sharp, 2.0).haptic_level >= 2
+
+
+def test_a_short_time_to_impact_that_gentle_braking_avoids_is_no_warning():
+    # KITTI 0052: ego 2.2 m/s, lead 5 m ahead reading 1.9 m/s closing: TTC 2.6 s, but
+    # braking after 1 s at 1.9^2 / (2 (5 - 1.9)) = 0.58 m/s^2 avoids it.
+    lead = obj(5.0, 1.9, closing_std=0.2, gap_std=0.2)
+    assert evaluate(lead, 2.2).danger < 7.0
+    assert evaluate(lead, 2.2, config=DangerConfig(time_min_deceleration_mps2=0.0).validate()
+                    ).haptic_level == LEVEL_1
+    # Euro NCAP CCRm 30 km/h at TTC 2.1 s (5.8 m, 2.78 m/s): 1.26 m/s^2 needed: warned.
+    assert evaluate(obj(5.84, 2.78, closing_std=0.1, gap_std=0.1), 8.33).haptic_level >= 1
 
 
 def test_cyclist_passed_at_half_a_metre_is_a_level_1_warning_never_eba():
@@ -275,8 +291,9 @@ def test_onset_fit_finds_a_braking_lead_and_not_a_steady_one():
         # sqrt(0.5) x 2.5 = 1.77 m (range_fit_min_noise_share): about 1.3-1.7 s.
         assert 0.0 < delays[-1] <= 2.2, seed
         # ... with the lead's deceleration and its closing speed now (6 m/s^2 x 2.9 s).
-        assert last.accel_mps2 == pytest.approx(6.0, abs=3.0 * last.accel_std_mps2)
-        assert last.closing_mps == pytest.approx(6.0 * 2.9, abs=3.0 * last.closing_std_mps)
+        assert last.onset_accel_mps2 == pytest.approx(6.0, abs=3.0 * last.onset_accel_std_mps2)
+        assert last.onset_closing_mps == pytest.approx(6.0 * 2.9,
+                                                       abs=3.0 * last.onset_closing_std_mps)
     assert np.mean(delays) < 1.8
 
 
@@ -296,3 +313,122 @@ def test_a_bump_in_a_queue_is_level_1_at_most():
     assert bump.haptic_level == LEVEL_1
     # At 2 m/s the same gap is a real warning.
     assert evaluate(obj(1.0, 2.0, closing_std=0.1, gap_std=0.1), 2.0).haptic_level >= 2
+
+
+def _onset_loop(fit, history, stamp_s):
+    """The onset search as first written (one fit per onset in a Python loop): the
+    reference the vectorised RangeFit._onset must agree with."""
+    from safedrive_danger.history import _weighted_fit
+    if len(history) < 2 * fit.min_points:
+        return None
+    t, x, sigma = (np.array(v, float) for v in list(zip(*history))[:3])
+    t = t - stamp_s
+    line = _weighted_fit(t, x, sigma, 2)
+    if line is None:
+        return None
+    residual = x - np.polyval(line[0][::-1], t)
+    keep = np.abs(residual) <= fit.outlier_sigma * sigma * fit._noise_scale(residual, sigma, 2)
+    t, x, sigma = t[keep], x[keep], sigma[keep]
+    best = None
+    for t0 in t[(t <= -fit.onset_min_after_s + 1e-6) & (t > t.min() + 0.3)]:
+        after = np.maximum(t - t0, 0.0)
+        design = np.column_stack([np.ones_like(t), t, -0.5 * after ** 2]) / sigma[:, None]
+        normal = design.T @ design
+        if np.linalg.cond(normal) > 1e12:
+            continue
+        cov = np.linalg.inv(normal)
+        coef = cov @ design.T @ (x / sigma)
+        model = np.column_stack([np.ones_like(t), t, -0.5 * after ** 2]) @ coef
+        cov = cov * fit._noise_scale(x - model, sigma, 3) ** 2
+        z = coef[2] / math.sqrt(cov[2, 2])
+        if best is None or z > best[0]:
+            best = (z, t0, coef, cov)
+    if best is None or best[0] < fit.onset_sigma:
+        return None
+    _, t0, coef, cov = best
+    grad = np.array([0.0, -1.0, -t0])
+    closing = (float(-(coef[1] + coef[2] * t0)), float(math.sqrt(grad @ cov @ grad)))
+    return float(t0), float(coef[2]), float(math.sqrt(cov[2, 2])), closing
+
+
+def test_vectorised_onset_search_agrees_with_the_loop():
+    # Steady and braking leads, heavy-tailed noise, missed frames: same onset, same numbers.
+    from safedrive_danger.history import RangeFit
+    fit = RangeFit(1.5, onset_window_s=3.0, onset_sigma=3.5, min_noise_share=0.5)
+    rng = np.random.default_rng(7)
+    found = 0
+    for case in range(60):
+        brake_at = rng.uniform(0.5, 3.0) if case % 2 else math.inf
+        decel, white = rng.uniform(2.0, 8.0), rng.uniform(0.2, 2.0)
+        history = []
+        for i in range(31):
+            t = 0.1 * i
+            if rng.random() < 0.05:
+                continue
+            after = max(t - brake_at, 0.0)
+            noise = white * (6.0 if rng.random() < 0.03 else 1.0) * rng.normal()
+            history.append((t, 40.0 - 0.5 * decel * after ** 2 + noise, 1.5 * white))
+        expected, got = _onset_loop(fit, history, 3.0), fit._onset(history, 3.0)
+        assert (expected is None) == (got is None), case
+        if expected is not None:
+            found += 1
+            assert got[0] == expected[0]
+            assert np.allclose(got[1:3], expected[1:3], rtol=1e-9, atol=1e-9)
+            assert np.allclose(got[3], expected[3], rtol=1e-9, atol=1e-9)
+    assert found >= 10
+
+
+def test_a_heavy_tail_error_at_the_newest_point_enters_no_fit():
+    from safedrive_danger.history import RangeFit
+    rng = np.random.default_rng(5)
+    fit = RangeFit(1.5)
+    for i in range(20):
+        t = 0.1 * i
+        result = fit.update(t, {1: (20.0 - 5.0 * t + rng.normal(0.0, 0.3), 0.3,
+                                    -2.2 + rng.normal(0.0, 0.2), 0.2)})[1]
+    # A size-cue range 8 m short and a lateral error of 2.5 m (into the path): predicted
+    # off by more than 3 sigma by the track's own fit, so the fit does not follow them.
+    result = fit.update(2.0, {1: (10.0 - 8.0, 0.3, 0.3, 0.2)})[1]
+    assert result.gap_m == pytest.approx(10.0, abs=1.0)
+    assert result.closing_mps == pytest.approx(5.0, abs=1.5)
+    assert result.lateral_m == pytest.approx(-2.2, abs=0.3)
+    # Three in a row on the same side: another object (a track taking over another one).
+    for i in range(1, 9):
+        result = fit.update(2.0 + 0.1 * i, {1: (30.0, 0.3, -2.2, 0.2)})[1]
+    assert result.gap_m == pytest.approx(30.0, abs=0.5)
+
+
+def test_a_coasting_track_is_not_moved_by_an_insignificant_lateral_slope():
+    from safedrive_danger.history import RangeFit
+    fit = RangeFit(1.5)
+    lateral = [-2.3, -2.1, -2.3, -2.0, -2.2, -1.9, -2.1, -1.8, -2.0, -1.9]   # 0.4 m drift
+    for i, y in enumerate(lateral):
+        result = fit.update(0.1 * i, {1: (10.0, 0.5, y, 0.5)})[1]
+    slope = result.lateral_speed_mps
+    assert abs(slope) < 2.0 * result.lateral_speed_std_mps       # not significant
+    newest = result.lateral_m
+    for i in range(1, 4):                                           # coasting: no samples
+        result = fit.update(0.9 + 0.1 * i, {1: None})[1]
+    assert result.lateral_m == pytest.approx(newest)
+
+
+def test_a_braking_onset_needs_a_lead_that_does_not_reverse():
+    from safedrive_danger.fcw import braking_onset
+    from safedrive_danger.history import RangeFitResult
+    fit = RangeFitResult(2.0, 0.6, 2.0, 0.5, 0.0, 1.0, 0.0, 0.2, 0.0, 0.3, onset_s=-0.8,
+                         onset_accel_mps2=12.0, onset_accel_std_mps2=2.7,
+                         onset_closing_mps=9.1, onset_closing_std_mps=2.0)
+    assert not braking_onset(fit, 1.39)       # creeping ego: the lead would back at 28 km/h
+    assert braking_onset(fit, 8.0)            # 9.1 - 2 x 2.0 <= 8: a lead braking to a stop
+    assert braking_onset(fit, None)           # no ego speed: no test
+    assert not braking_onset(RangeFitResult(*[1.0] * 10), 8.0)      # no onset found
+
+
+def test_the_range_fit_can_make_a_closing_speed_known():
+    # The tracker's velocity sigma above max_velocity_std_mps (one outlier inflated it);
+    # the track's own ranges give 20 +- 2 m/s: the time criterion is evaluated.
+    from safedrive_danger.history import RangeFitResult
+    lead = obj(40.0, 20.0, closing_std=6.0, gap_std=2.0)
+    fit = RangeFitResult(40.0, 2.0, 20.0, 2.0, 0.0, 5.0, 0.0, 0.1, 0.0, 0.1)
+    assert evaluate_object(lead, 20.0, KNOWN, CONFIG).criterion == CRITERION_DISTANCE
+    assert evaluate_object(lead, 20.0, KNOWN, CONFIG, fit).haptic_level >= LEVEL_1

@@ -85,9 +85,10 @@ def test_a_near_object_alone_cannot_hold_a_warning_forever():
     config = DangerConfig().validate()
     evaluator = DangerEvaluator(config)
     near = TrackedObject(1, 'Car', 4.5, 0.0)                     # not closing
-    closing = TrackedObject(1, 'Car', 4.5, 0.0, velocity_longitudinal_mps=-2.0)
-    assert evaluator.evaluate(0.0, 2.0, [closing]).haptic_level >= 1
-    levels = [evaluator.evaluate(0.1 * i, 2.0, [near]).haptic_level for i in range(1, 12)]
+    # Closing at 3 m/s (ego 3 m/s): braking after 1 s needs 3 m/s^2, a real warning.
+    closing = TrackedObject(1, 'Car', 4.5, 0.0, velocity_longitudinal_mps=-3.0)
+    assert evaluator.evaluate(0.0, 3.0, [closing]).haptic_level >= 1
+    levels = [evaluator.evaluate(0.1 * i, 3.0, [near]).haptic_level for i in range(1, 12)]
     assert levels[-1] == 0
     with pytest.raises(ValueError, match='proximity_max_danger'):
         DangerConfig(proximity_max_danger=6.6).validate()
