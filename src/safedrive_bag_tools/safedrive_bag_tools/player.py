@@ -8,6 +8,10 @@ the rgb8 sensor_msgs/Image a live camera driver would publish on /camera/image_r
 MB megabytes are held, so a replay costs almost no CPU beside the graph it feeds (a JPEG frame of
 KITTI costs about 8 ms to decode and re-serialize); the rest is read while playing.
 /clock is published only when bag time advances (never twice with the same value).
+--max-lateness S: a message later than S (the player was descheduled, a slow disk) moves
+the rest of the schedule by its lateness instead of playing the backlog in a burst, so
+messages never come closer together than recorded (a depth-1 image subscriber would
+otherwise lose the burst's frames to the player, not to its own speed).
 Any type with an installed ROS interface package plays; each topic is offered with the
 QoS its publishers offered when it was recorded (the bag's offered_qos_profiles), so
 /tf_static replays latched.
@@ -51,6 +55,7 @@ class PlayOptions:
     min_subscribers: int = 1          # subscribers each wait topic needs before playing
     publish_log: str = None           # CSV file: topic, bag stamp ns, publish time ns (UTC)
     preload_mb: float = 0.0           # read and decode before playing until this is held
+    max_lateness_s: float = None      # later than this: shift the schedule; None: catch up
 
 
 @dataclass
@@ -64,6 +69,7 @@ class PlaybackSummary:
     loops: int = 0
     preloaded: int = 0      # messages held in memory before playing (per pass)
     cpu_s: float = 0.0      # CPU time of this process while playing (all its threads)
+    shifts: list = field(default_factory=list)   # schedule moved by these [s] (max_lateness)
 
     def lateness_percentile_ms(self, q, topic=None):
         values = self.lateness_s if topic is None else self.topic_lateness_s.get(topic, [])
@@ -81,6 +87,10 @@ class PlaybackSummary:
         lines.append(f'[play] lateness {self._lateness_text()} ms')
         lines.append(f'[play] cpu while playing {self.cpu_s:.3f} s '
                      f'({self.preloaded} messages preloaded)')
+        if self.shifts:
+            lines.append(f'[play] fell behind {len(self.shifts)} time(s): schedule moved by '
+                         f'{sum(self.shifts) * 1e3:.1f} ms in all (max '
+                         f'{max(self.shifts) * 1e3:.1f} ms), no burst')
         if self.unmatched_topics:
             lines.append('[play] started without subscribers on: '
                          + ', '.join(self.unmatched_topics))
@@ -303,6 +313,10 @@ class BagPlayer:
             if self.clock_publisher is not None:
                 self._publish_clock(stamp)
             late = time.perf_counter() - scheduled
+            limit = self.options.max_lateness_s
+            if limit is not None and late > limit:
+                self._wall_start += late      # the rest keeps its recorded spacing
+                summary.shifts.append(late)
             summary.lateness_s.append(late)
             summary.topic_lateness_s.setdefault(output.topic, []).append(late)
             output.publisher.publish(data)
@@ -411,6 +425,9 @@ def build_parser():
                         help='subscribers each waited-for topic needs (default 1)')
     parser.add_argument('--wait-topics', nargs='+', metavar='TOPIC',
                         help='output topics to wait for (default: all played topics)')
+    parser.add_argument('--max-lateness', type=float, default=None, metavar='S',
+                        help='a message later than S seconds moves the rest of the schedule '
+                        'instead of the backlog being played in a burst (default: catch up)')
     parser.add_argument('--preload', type=float, default=0.0, metavar='MB',
                         help='read and decode messages before playing until MB megabytes '
                         'are held (a replay then costs little CPU; the rest is read while '
@@ -425,7 +442,7 @@ def main(argv=None):
         exclude=args.exclude, clock=args.clock, clock_hz=args.clock_hz, decompress=args.decompress,
         wait_for_subscribers_s=args.wait_for_subscribers, wait_topics=args.wait_topics,
         min_subscribers=args.min_subscribers, publish_log=args.publish_log,
-        preload_mb=args.preload)
+        preload_mb=args.preload, max_lateness_s=args.max_lateness)
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())

@@ -278,3 +278,34 @@ def test_a_rate_not_above_zero_is_refused_before_any_node(bag_0002, rate):
     with play(bag_0002, '--rate', rate) as player:
         assert player.process.wait(30) == 2
     assert f'argument --rate: {rate} must be > 0' in player.output()
+
+
+@pytest.mark.parametrize('max_lateness', [None, '0.03'])
+def test_a_stalled_player_shifts_its_schedule_instead_of_a_burst(bag_0002, listener_factory,
+                                                                 max_lateness):
+    """The player is stopped (SIGSTOP) for 0.5 s mid-bag: with --max-lateness the images
+    keep their recorded 0.1 s spacing after it; without, the backlog comes in a burst."""
+    import signal
+    expected, types = bag_messages(bag_0002)
+    count = len(expected['/camera/image_raw'])
+    listener = listener_factory({'/camera/image_raw': types['/camera/image_raw']})
+    extra = ['--max-lateness', max_lateness] if max_lateness else []
+    with play(bag_0002, '--topics', '/camera/image_raw', '--preload', '100',
+              '--wait-for-subscribers', '20', *extra) as player:
+        assert listener.wait_for({'/camera/image_raw': 2}), player.output()
+        player.process.send_signal(signal.SIGSTOP)
+        time.sleep(0.5)
+        player.process.send_signal(signal.SIGCONT)
+        assert listener.wait_for({'/camera/image_raw': count}), player.output()
+        assert player.process.wait(30) == 0, player.output()
+    arrivals = [t for t, _ in listener.received['/camera/image_raw']]
+    gaps = [b - a for a, b in zip(arrivals, arrivals[1:])]
+    print(max_lateness, [round(g, 3) for g in gaps])
+    assert [d for _, d in listener.received['/camera/image_raw']] == \
+        [d for _, d in expected['/camera/image_raw']]
+    if max_lateness:
+        assert min(gaps) > 0.05, gaps
+        assert re.search(r'fell behind \d+ time\(s\)', player.output()), player.output()
+    else:
+        assert min(gaps) < 0.03, gaps   # the backlog in a burst
+        assert 'fell behind' not in player.output()

@@ -118,7 +118,7 @@ def run_at_rate(session, bag, rate, out_dir, source_stamps):
     startup, steady, undetected = drop_counts(recording, source_stamps)
     return {'rate': rate, 'fps': 10.0 * rate, 'summary': summary, 'cpu_percent': cpu,
             'cpu_ms_per_frame': cpu_ms, 'startup_drops': startup, 'steady_drops': steady,
-            'undetected': undetected}
+            'undetected': undetected, 'player_shifts': session.player_shifts}
 
 
 def detect_parameters(overrides):
@@ -237,6 +237,12 @@ def format_tables(results, rates, frames, repeats):
             graph = sum(v for n, v in per.items() if n not in TOOLS and np.isfinite(v))
             lines.append(f'{name:<16}{rate:>5g}{10 * rate:>5.0f}'
                          + ''.join(f'{per[n]:>9.1f}' for n in columns) + f'{graph:>9.1f}')
+    behind = [f"{name} rate {r['rate']:g} repetition {k + 1}: {r['player_shifts'][0]} "
+              f"time(s), {r['player_shifts'][1]:.0f} ms" for name, result in results.items()
+              for k, rs in enumerate(result['rounds']) for r in rs
+              if r.get('player_shifts', (0, 0))[0]]
+    lines += ['', 'player fell behind (a stalled instrument; its schedule moved, no burst): '
+              + ('; '.join(behind) if behind else 'never')]
     first = next(iter(results.values()))
     base = next((r for rs in first['rounds'] for r in rs if r['rate'] == rates[0]), None)
     if base is not None:

@@ -25,6 +25,10 @@ PRELOAD_MB = 1024
 # /clock between messages (the player also publishes it at each new bag time): every node
 # on sim time wakes for each one; the nodes' own timers run on the steady clock.
 CLOCK_HZ = 10.0
+# A player that falls behind by more than this (descheduled on a loaded machine) moves the
+# rest of its schedule instead of publishing the backlog of frames in a burst, which the
+# detector's depth-1 image queue would turn into drops that are the player's, not its own.
+MAX_LATENESS_S = 0.02
 # Subscribers each topic needs from the graph's own nodes before a bag may start.
 GRAPH_SUBSCRIPTIONS = {
     '/camera/image_raw': 1, '/camera/camera_info': 1, '/detections': 1,
@@ -53,6 +57,7 @@ class GraphSession:
         self.recorder_excludes = set()
         self.player_cpu_s = float('nan')          # the player's CPU while it played
         self.player_total_cpu_s = float('nan')    # ... and over its whole process
+        self.player_shifts = (0, 0.0)    # times the player fell behind, ms in all
         os.environ.update(run_environment())   # one domain for every process of the run
         # sim_time: the nodes run on the player's /clock, so the danger node's freshness
         # check against its own clock holds for recorded (2011) stamps as it does live.
@@ -150,7 +155,7 @@ class GraphSession:
         subscribers = 1 + recorded
         player = subprocess.Popen(
             [executable('safedrive-play'), str(bag), '--rate', str(rate), '--decompress',
-             '--preload', str(PRELOAD_MB),
+             '--preload', str(PRELOAD_MB), '--max-lateness', str(MAX_LATENESS_S),
              '--wait-for-subscribers', '30', '--min-subscribers', str(subscribers),
              *(['--clock', '--clock-hz', str(CLOCK_HZ)] if self.sim_time else []),
              *(['--publish-log', str(publish_log)] if publish_log else [])],
@@ -162,6 +167,10 @@ class GraphSession:
         self.player_total_cpu_s = usage.ru_utime + usage.ru_stime
         playing = re.search(r'^\[play\] cpu while playing ([0-9.]+) s', output, re.MULTILINE)
         self.player_cpu_s = float(playing.group(1)) if playing else float('nan')
+        behind = re.search(r'^\[play\] fell behind (\d+) time\(s\): schedule moved by '
+                           r'([0-9.]+) ms', output, re.MULTILINE)
+        self.player_shifts = (int(behind.group(1)), float(behind.group(2))) if behind \
+            else (0, 0.0)
         with open(self.logs / 'player.log', 'a') as log:
             log.write(output)
         died = self.launcher.first_exit(timeout_s=drain_s)

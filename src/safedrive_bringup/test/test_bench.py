@@ -62,4 +62,5 @@ def test_a_run_records_only_what_the_tables_need_and_times_the_player_while_it_p
     assert 0.0 < playing_s < total_s, (playing_s, total_s)
     assert math.isfinite(run['cpu_percent']['player'])
     assert run['cpu_ms_per_frame']['detect'] > 1.0   # a real detector ran on every frame
+    assert run['player_shifts'][0] >= 0 and run['player_shifts'][1] >= 0.0
     assert run['summary']['latency']['end to end (image -> danger)'][0] > 0
