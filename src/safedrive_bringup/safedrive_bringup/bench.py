@@ -52,6 +52,7 @@ CONFIGS = {
 }
 RECORDED_TOPICS = ('/detections', '/ranged_objects', '/tracks', '/danger', '/eba/request',
                    '/vehicle/twist')
+RECORDER_SETTLE_S = 1.5
 STARTUP_FRAMES = 10   # 1 s of camera frames at 10 Hz
 KITTI_FRAMES = Path('raw') / '2011_09_26' / '2011_09_26_drive_0052_sync' / 'image_02' / 'data'
 
@@ -82,12 +83,16 @@ def drop_counts(recording, source_stamps):
     Start-up drops: frames before the first answered one, within the first STARTUP_FRAMES
     (a late subscription match); every other unanswered frame is a steady drop, so a run
     that answers nothing has no clean start-up but STARTUP_FRAMES, the rest steady.
+    Frames without detections: no output of any stage with the frame's stamp (one of a later
+    stage proves the detector answered, when the recorder missed the detections).
     """
     answered = recording.messages['danger']
     first = next((i for i, s in enumerate(source_stamps) if s in answered), len(source_stamps))
     first = min(first, STARTUP_FRAMES)
     steady = sum(1 for s in source_stamps[first:] if s not in answered)
-    undetected = sum(1 for s in source_stamps if s not in recording.received['detections'])
+    stages = [recording.received.get(kind, {}) for kind in ('detections', 'ranged', 'tracks')]
+    undetected = sum(1 for s in source_stamps
+                     if s not in answered and not any(s in stage for stage in stages))
     return first, steady, undetected
 
 
@@ -99,6 +104,10 @@ def run_at_rate(session, bag, rate, out_dir, source_stamps):
     # load the machine the graph runs on; the player logs when it published each one
     # instead), nor /clock (about 40 messages a second more for the recorder to write).
     session.record(recording_dir, topics=RECORDED_TOPICS)
+    # The recorder's subscriptions are known to the graph now, but each publisher still has
+    # to match them (measured: up to 2 s on a loaded machine, whose first outputs the
+    # recorder then misses); the player itself waits for its own matches.
+    time.sleep(RECORDER_SETTLE_S)
     publish_log = out_dir / f'rate_{rate:g}_published.csv'
     pids['recorder'] = session.recorder.pid
     before = {name: cpu_seconds(pid) for name, pid in pids.items()}

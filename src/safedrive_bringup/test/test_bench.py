@@ -29,6 +29,10 @@ def test_drops_before_the_first_answer_are_start_up_within_a_second_only():
     recording = SimpleNamespace(messages={'danger': {s: None for s in stamps[3:] if s != 20}},
                                 received={'detections': {s: 0 for s in stamps[2:]}})
     assert drop_counts(recording, stamps) == (3, 1, 2)
+    # Detections the recorder missed (a late match) but a later stage's output proves.
+    recording.received = {'detections': {s: 0 for s in stamps[5:]},
+                          'ranged': {s: 0 for s in stamps[2:5]}}
+    assert drop_counts(recording, stamps) == (3, 1, 2)
     nothing = SimpleNamespace(messages={'danger': {}}, received={'detections': {}})
     startup, steady, undetected = drop_counts(nothing, stamps)
     assert (startup, steady, undetected) == (STARTUP_FRAMES, 30 - STARTUP_FRAMES, 30)
