@@ -235,6 +235,12 @@ def combine(tracked, fitted, union=True, consistency_sigma=2.0):
 ONSET_PLAUSIBILITY_SIGMA = 2.0
 
 
+# The onset window's straight line counts as the lead's motion only while the best
+# braking onset is below this many sigma (no sign of braking; a chance onset on a steady
+# lead reaches about 2.5).
+STEADY_MAX_ONSET_Z = 2.0
+
+
 def braking_onset(fit, ego_speed_mps):
     """Does the fit's braking onset describe a physically possible braking lead?"""
     if not math.isfinite(fit.onset_s):
@@ -277,6 +283,11 @@ def kinematics(obj, accel, config, fit=None, crossing_frames=None, ego_speed_mps
             accel = (max(min(fit.onset_accel_mps2, limit), -limit), fit.onset_accel_std_mps2)
         else:
             closing = combine(closing, (fit.closing_mps, fit.closing_std_mps), union=False)
+            if fit.steady is not None and fit.onset_z < STEADY_MAX_ONSET_Z:
+                # No sign of braking over the onset window: its straight line is the
+                # sharpest gap and closing speed (CCRs 10 km/h: 0.19 instead of 0.54 m/s).
+                gap = combine(gap, fit.steady[0])
+                closing = combine(closing, fit.steady[1], union=False)
             if math.isfinite(accel[1]):    # not on a track too young for the tracked one
                 accel = combine(accel, (max(min(fit.accel_mps2, limit), -limit),
                                         fit.accel_std_mps2), union=False)

@@ -129,9 +129,14 @@ class RangeFit:
             fit = self._fit(recent, stamp_s)
             track.last_fit = (stamp_s, fit)
             if fit is not None and self.onset_window_s > 0.0:
-                onset = self._onset([h for h in history if h[5]], stamp_s)
-                if onset is not None:
-                    t0, accel, accel_std, (closing, closing_std) = onset
+                ranges = [h for h in history if h[5]]
+                best = self._onset_search(ranges, stamp_s)
+                steady = self._steady(ranges, stamp_s)
+                if steady is not None:
+                    fit = replace(fit, onset_z=math.inf if best is None else best[0],
+                                  steady=steady)
+                if best is not None and best[0] >= self.onset_sigma:
+                    t0, accel, accel_std, (closing, closing_std) = _onset_values(best)
                     fit = replace(fit, onset_s=t0, onset_accel_mps2=accel,
                                   onset_accel_std_mps2=accel_std, onset_closing_mps=closing,
                                   onset_closing_std_mps=closing_std)
@@ -146,6 +151,39 @@ class RangeFit:
         chi2 = float(np.sum((residual / sigma) ** 2)) / dof
         return math.sqrt(min(max(chi2, self.min_noise_share), 1.0 / self.min_noise_share))
 
+    def _steady(self, history, stamp_s):
+        """((gap, sigma), (closing, sigma)) now of a straight line through the ranges of
+        onset_window_s, or None.
+
+        For a steady approach this is the sharpest estimate there is: twice the window of
+        the range fit gives 2.8 times smaller a closing-speed sigma (at the camera's near
+        limit, 0.9 m per frame: 0.19 m/s instead of 0.54). Points off the line by more than
+        outlier_sigma (of the residual-scaled sigma) are dropped, the sigma is scaled as the
+        onset fit's. The caller uses it only while no braking shows (RangeFitResult.onset_z).
+        """
+        if len(history) < 2 * self.min_points:
+            return None
+        t, x, sigma = (np.array(v, float) for v in list(zip(*history))[:3])
+        t = t - stamp_s
+        if t[-1] - t[0] < 0.5 * self.onset_window_s:
+            return None
+        line = _weighted_fit(t, x, sigma, 2)
+        if line is None:
+            return None
+        residual = x - np.polyval(line[0][::-1], t)
+        keep = np.abs(residual) <= self.outlier_sigma * sigma * self._noise_scale(
+            residual, sigma, 2)
+        if keep.sum() < 2 * self.min_points:
+            return None
+        line = _weighted_fit(t[keep], x[keep], sigma[keep], 2)
+        if line is None:
+            return None
+        coef, cov = line
+        residual = x[keep] - np.polyval(coef[::-1], t[keep])
+        cov = cov * self._noise_scale(residual, sigma[keep], 2) ** 2
+        return ((float(coef[0]), float(math.sqrt(cov[0, 0]))),
+                (float(-coef[1]), float(math.sqrt(cov[1, 1]))))
+
     def _noise_scales(self, residuals, sigma, parameters):
         """_noise_scale of each row of `residuals` (one fit per row)."""
         dof = residuals.shape[1] - parameters
@@ -154,9 +192,9 @@ class RangeFit:
         chi2 = np.sum((residuals / sigma[None, :]) ** 2, axis=1) / dof
         return np.sqrt(np.clip(chi2, self.min_noise_share, 1.0 / self.min_noise_share))
 
-    def _onset(self, history, stamp_s):
-        """(onset time rel. now, a, sigma_a, (closing now, sigma)) of the best braking
-        onset, or None when none is beyond onset_sigma."""
+    def _onset_search(self, history, stamp_s):
+        """(z = a / sigma_a, onset time rel. now, coefficients, covariance) of the best
+        braking onset, or None when there is none to search."""
         if len(history) < 2 * self.min_points:
             return None
         t, x, sigma = (np.array(v, float) for v in list(zip(*history))[:3])
@@ -189,13 +227,13 @@ class RangeFit:
         cov = cov * self._noise_scales(residual, sigma, 3)[:, None, None] ** 2
         z = coef[:, 2] / np.sqrt(cov[:, 2, 2])
         k = int(np.argmax(z))      # the first of equal ones, as a loop with '>' keeps
-        if z[k] < self.onset_sigma:
-            return None
-        t0, coef, cov = float(onsets[k]), coef[k], cov[k]
-        # Closing now: -(dx/dt at 0) = -(c1 + a t0) with t0 < 0.
-        grad = np.array([0.0, -1.0, -t0])
-        closing = (float(-(coef[1] + coef[2] * t0)), float(math.sqrt(grad @ cov @ grad)))
-        return float(t0), float(coef[2]), float(math.sqrt(cov[2, 2])), closing
+        return float(z[k]), float(onsets[k]), coef[k], cov[k]
+
+    def _onset(self, history, stamp_s):
+        """(onset time rel. now, a, sigma_a, (closing now, sigma)) of the best braking
+        onset, or None when none is beyond onset_sigma."""
+        best = self._onset_search(history, stamp_s)
+        return None if best is None or best[0] < self.onset_sigma else _onset_values(best)
 
     def _fit(self, history, stamp_s):
         if len(history) < self.min_points or history[-1][0] - history[0][0] < self.min_span_s:
@@ -294,6 +332,11 @@ class RangeFitResult:
     onset_accel_std_mps2: float = math.inf
     onset_closing_mps: float = math.nan
     onset_closing_std_mps: float = math.inf
+    # The best onset's a / sigma_a (also below onset_sigma; inf: no search) and the
+    # straight line through the ranges of the onset window: ((gap, sigma), (closing,
+    # sigma)), None when not fitted.
+    onset_z: float = math.inf
+    steady: tuple = field(default=None, compare=False)
     # (coefficients, covariance) of the range polynomial chosen and of the lateral line,
     # in time since this fit's stamp; None: not fitted.
     range_model: tuple = field(default=None, repr=False, compare=False)
@@ -352,6 +395,15 @@ class _Track:
             flag = i >= len(entries) - newest
             entries[i] = entry[:column] + (flag,) + entry[column + 1:]
         self.history = deque(entries)
+
+
+def _onset_values(best):
+    """(onset time, a, sigma_a, (closing now, sigma)) of an _onset_search result."""
+    _, t0, coef, cov = best
+    # Closing now: -(dx/dt at 0) = -(c1 + a t0) with t0 < 0.
+    grad = np.array([0.0, -1.0, -t0])
+    closing = (float(-(coef[1] + coef[2] * t0)), float(math.sqrt(grad @ cov @ grad)))
+    return float(t0), float(coef[2]), float(math.sqrt(cov[2, 2])), closing
 
 
 def _prediction_z(model, dt, value, sigma):

@@ -432,3 +432,20 @@ def test_the_range_fit_can_make_a_closing_speed_known():
     fit = RangeFitResult(40.0, 2.0, 20.0, 2.0, 0.0, 5.0, 0.0, 0.1, 0.0, 0.1)
     assert evaluate_object(lead, 20.0, KNOWN, CONFIG).criterion == CRITERION_DISTANCE
     assert evaluate_object(lead, 20.0, KNOWN, CONFIG, fit).haptic_level >= LEVEL_1
+
+
+def test_a_steady_approach_is_measured_over_the_whole_onset_window():
+    # CCRs 10 km/h inside the camera's near limit: 0.9 m per frame. The 1.5 s fit gives
+    # the closing speed to about 0.54 m/s, the 3 s line to about 0.19 m/s.
+    from safedrive_danger.history import RangeFit
+    rng = np.random.default_rng(11)
+    fit = RangeFit(1.5, onset_window_s=3.0, onset_sigma=3.5, min_noise_share=0.5)
+    for i in range(31):
+        t = 0.1 * i
+        result = fit.update(t, {1: (10.0 - 2.78 * t + rng.normal(0.0, 0.9), 0.93, 0.0,
+                                    0.3)})[1]
+    (gap, gap_std), (closing, closing_std) = result.steady
+    assert closing_std < 0.5 * result.closing_std_mps
+    assert closing == pytest.approx(2.78, abs=3.0 * closing_std)
+    assert gap == pytest.approx(10.0 - 2.78 * 3.0, abs=3.0 * gap_std)
+    assert result.onset_z < 3.5 and math.isnan(result.onset_s)
