@@ -32,23 +32,15 @@ SNR_NEEDED = 3.0
 _SPLIT = ('the tracker splits the track of the braking lead (heavy-tailed ranges against a '
           'constant-velocity filter); the new track has too short a history for the onset '
           'fit and a velocity sigma above max_velocity_std_mps')
-_CROSS = 'crossing tracks split in the tracker; a new track waits 10 frames (0052 rule)'
 KNOWN_MISSES = {
     ('CCRs 10 km/h', 'EBA before impact'): 'closing 2.8 m/s; the last 4.3 m are below '
-    'the image (size-cue ranges): EBA needs the closing speed at 2 sigma',
+    'the image (size-cue ranges): EBA needs gap and closing speed at 2 sigma, and the '
+    'tracker puts the car behind the bumper in some runs',
     ('CCRm 30 km/h', 'EBA before impact'): 'closing 2.8 m/s, as CCRs 10 km/h',
-    ('NHTSA stopped lead, ego 72 km/h', 'first warning at TTC >= 2.1 s'): 'the lead is '
-    'seen at 40-80 m, where range bias and white noise (1.4-2.6 m) leave the closing '
-    'speed of a young track uncertain by several m/s',
     ('lead brakes -4 m/s2, 20 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
     ('lead brakes -4 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
     ('lead brakes -6 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
     ('lead brakes -8 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
-    ('lead brakes -4 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
-    ('lead brakes -6 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
-    ('lead brakes -8 m/s2, 40 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
-    ('cyclist 15 km/h, ego 30 km/h', 'EBA before impact'): _CROSS,
-    ('cyclist 15 km/h, ego 30 km/h', 'first warning >= 1.5 s before crossing point'): _CROSS,
 }
 
 

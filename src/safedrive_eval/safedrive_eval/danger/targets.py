@@ -14,6 +14,8 @@ CCRB_MAX_DELAY_S = 0.6         # first warning no later than this after the targ
 CROSSING_MIN_LEAD_S = 1.5      # first warning this long before the ego reaches the crossing
 BRAKING_LEAD_MIN_WARNING_S = 2.1   # braking lead: first warning this long before impact
 COLLISION_GROUPS = ('CCRs', 'CCRm', 'CCRb', 'NHTSA', 'braking lead', 'pedestrian', 'cyclist')
+# Times are sums of 0.1 s frame steps: a warning exactly at a target reads 1.4999999999999996.
+EPS_S = 1e-9
 
 
 def _all(runs, predicate):
@@ -26,27 +28,28 @@ def targets(spec):
     if spec.group in ('CCRs', 'CCRm') and spec.ego_speed_mps >= 30.0 * KMH - 1e-9:
         checks.append((f'first warning at TTC >= {NHTSA_FCW_TTC_S} s',
                        lambda runs: _all(runs, lambda r: r.ttc_first_warning_s
-                                         >= NHTSA_FCW_TTC_S)))
+                                         >= NHTSA_FCW_TTC_S - EPS_S)))
     if spec.group == 'CCRb':
         checks.append((f'first warning <= {CCRB_MAX_DELAY_S} s after braking',
                        lambda runs: _all(runs, lambda r: r.delay_after_brake_s
-                                         <= CCRB_MAX_DELAY_S)))
+                                         <= CCRB_MAX_DELAY_S + EPS_S)))
     if 'nhtsa_ttc_s' in spec.events:
         ttc = spec.events['nhtsa_ttc_s']
         checks.append((f'first warning at TTC >= {ttc} s',
-                       lambda runs: _all(runs, lambda r: r.ttc_first_warning_s >= ttc)))
+                       lambda runs: _all(runs, lambda r: r.ttc_first_warning_s >= ttc - EPS_S)))
     if 'nhtsa_impact_s' in spec.events:
         lead = spec.events['nhtsa_impact_s']
         checks.append((f'first warning >= {lead} s before impact',
-                       lambda runs: _all(runs, lambda r: r.warning_before_impact_s >= lead)))
+                       lambda runs: _all(runs, lambda r: r.warning_before_impact_s
+                                         >= lead - EPS_S)))
     if spec.group == 'braking lead':
         checks.append((f'first warning >= {BRAKING_LEAD_MIN_WARNING_S} s before impact',
                        lambda runs: _all(runs, lambda r: r.warning_before_impact_s
-                                         >= BRAKING_LEAD_MIN_WARNING_S)))
+                                         >= BRAKING_LEAD_MIN_WARNING_S - EPS_S)))
     if spec.group in ('pedestrian', 'cyclist'):
         checks.append((f'first warning >= {CROSSING_MIN_LEAD_S} s before crossing point',
                        lambda runs: _all(runs, lambda r: r.lead_before_crossing_s
-                                         >= CROSSING_MIN_LEAD_S)))
+                                         >= CROSSING_MIN_LEAD_S - EPS_S)))
     if spec.group in COLLISION_GROUPS:
         checks.append(('EBA before impact',
                        lambda runs: _all(runs, lambda r: r.eba_s < r.impact_s)))
