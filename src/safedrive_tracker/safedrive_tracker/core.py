@@ -196,8 +196,19 @@ def measurement_std(config, longitudinal_m, lateral_m):
     return sigma_long, sigma_lat
 
 
-# Lateral noise left beside a depth error along the line of sight (box edges) [m].
-LATERAL_RESIDUAL_STD_M = 0.05
+# The least lateral error ranging reports across the line of sight (safedrive_ranging
+# ranging._sigmas: lateral_std_floor_m 0.15 m and where on the near face its centre lies,
+# 0.2 of the class width). The tracker used 0.05 m here, which made it over-confident
+# across the line of sight whenever its bearing put the depth part above the reported
+# lateral sigma: a cyclist crossing 15-30 m ahead at a 27 deg bearing (danger suite,
+# lateral noise drawn apart from range noise) split into 3.4 tracks per run.
+RANGING_LATERAL_FLOOR_M = 0.15
+RANGING_FACE_SHARE = 0.2
+
+
+def ranging_floor_std_m(class_name):
+    """Least lateral sigma ranging gives an object of this class beside its depth part [m]."""
+    return math.hypot(RANGING_LATERAL_FLOOR_M, RANGING_FACE_SHARE * class_size(class_name)[1])
 
 
 def measurement_noise(config, measurements, camera_xy_m=(-CAMERA_TO_BUMPER_M, 0.0)):
@@ -206,8 +217,7 @@ def measurement_noise(config, measurements, camera_xy_m=(-CAMERA_TO_BUMPER_M, 0.
     Where ranging reports sigmas they are used, and its longitudinal error is one of
     depth: it moves the point along the line of sight from the camera, so x and y errors
     are correlated (cov = sigma_x^2 * tan(bearing); ranging's lateral sigma holds the
-    tan(bearing) * sigma_x part). Reported sigmas whose lateral part cannot hold that
-    are used as they are, uncorrelated; without sigmas, the model's, uncorrelated.
+    tan(bearing) * sigma_x part). Without sigmas, the model's, uncorrelated.
     """
     z = np.array([[m.longitudinal_m, m.lateral_m] for m in measurements]).reshape(-1, 2)
     model = np.column_stack(measurement_std(config, z[:, 0], z[:, 1])).reshape(-1, 2)
@@ -219,18 +229,17 @@ def measurement_noise(config, measurements, camera_xy_m=(-CAMERA_TO_BUMPER_M, 0.
     with np.errstate(divide='ignore', invalid='ignore'):
         tan_bearing = (z[:, 1] - camera_xy_m[1]) / (z[:, 0] - camera_xy_m[0])
     tan_bearing = np.where(both & np.isfinite(tan_bearing), tan_bearing, 0.0)
-    # The line-of-sight model holds where the reported lateral variance has room for the
-    # depth part plus the residual across the line of sight (ranging's own lateral sigma
-    # always does: it is built as hypot(tan(bearing) sigma_x, box and face terms)). Where
-    # it has not, the producer's lateral error is not the depth error's (a generator
-    # drawing x and y apart, another ranging): its sigmas are taken as they are,
-    # uncorrelated. Raising sigma_y to the depth part instead left only the 0.05 m residual
-    # across the line of sight, which made the tracker over-confident across it: a
-    # cyclist crossing 15-30 m ahead at a 27 deg bearing (0.7 m lateral noise drawn
-    # apart from 2 m of range noise) split into 3.4 tracks per run (danger suite).
-    line_of_sight = both & (std[:, 1] ** 2 >= (tan_bearing * std[:, 0]) ** 2
-                            + LATERAL_RESIDUAL_STD_M ** 2)
-    covariance = np.where(line_of_sight, std[:, 0] ** 2 * tan_bearing, 0.0)
+    # The lateral variance holds the depth part (ranging builds its lateral sigma as
+    # hypot(tan(bearing) sigma_x, box edge, face, floor)); where a reported one is
+    # smaller (the tracker's bearing is the near face's, ranging's the box centre's; or a
+    # producer that draws lateral errors apart from range errors), it is raised to the
+    # depth part plus the least error ranging ever reports across the line of sight: its
+    # floor and where on the near face the centre is (ranging_floor_std_m).
+    residual = np.array([ranging_floor_std_m(m.class_name) for m in measurements]
+                        ).reshape(-1)
+    covariance = std[:, 0] ** 2 * tan_bearing
+    std[:, 1] = np.where(both, np.sqrt(np.maximum(
+        std[:, 1] ** 2, (tan_bearing * std[:, 0]) ** 2 + residual ** 2)), std[:, 1])
     limit = 0.999 * std[:, 0] * std[:, 1]
     return std, np.clip(covariance, -limit, limit)
 
