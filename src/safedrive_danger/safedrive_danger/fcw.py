@@ -193,7 +193,7 @@ def range_sample(obj):
             obj.measured_lateral_std_m)
 
 
-def lateral_speed_used(obj, config, speed, std):
+def lateral_speed_used(obj, config, speed, std, check_age=True):
     """Lateral velocity for the prediction: 0 unless significant and trustworthy.
 
     Significant: beyond crossing_significance_sigma of the tracker's estimate and
@@ -201,9 +201,11 @@ def lateral_speed_used(obj, config, speed, std):
     coasting track's lateral motion is extrapolation of the least reliable monocular
     quantity; on KITTI 0052 a truck beside the path coasted 7 frames at 2 m/s into it)
     and at least crossing_min_track_age_frames old (its velocity rests on more than a few
-    jittery detections; on 0052 a split truck track read 4 frames as 2 m/s).
+    jittery detections; on 0052 a split truck track read 4 frames as 2 m/s); without
+    `check_age` only the significance and the measurement are tested.
     """
-    if not obj.measured or obj.age_frames < config.crossing_min_track_age_frames:
+    if not obj.measured or (check_age
+                            and obj.age_frames < config.crossing_min_track_age_frames):
         return 0.0
     if abs(speed) < max(config.crossing_min_lateral_speed_mps,
                         config.crossing_significance_sigma * std):
@@ -295,11 +297,15 @@ def kinematics(obj, accel, config, fit=None, crossing_frames=None, ego_speed_mps
         lateral_speed = combine(lateral_speed, (fit.lateral_speed_mps,
                                                 fit.lateral_speed_std_mps), union=False)
     width = obj.width_m if math.isfinite(obj.width_m) else config.class_width_of(obj.class_name)
-    speed = lateral_speed_used(obj, config, *lateral_speed)
+    significant = lateral_speed_used(obj, config, *lateral_speed, check_age=False)
+    speed = significant if obj.age_frames >= config.crossing_min_track_age_frames else 0.0
     if crossing_frames is not None:
         # One test per frame: a 3-sigma lateral speed turns up by chance in about one
         # frame in 700, a run of frames far more rarely (a passed cyclist on the suite).
-        crossing_frames[0] = crossing_frames[0] + 1 if speed != 0.0 else 0
+        # The run counts from the track's first frames: age and persistence are two
+        # tests side by side, not one after the other (a crossing cyclist's new track
+        # waited 10 + 3 frames).
+        crossing_frames[0] = crossing_frames[0] + 1 if significant != 0.0 else 0
         if crossing_frames[0] < config.crossing_persistence_frames:
             speed = 0.0
     return Kinematics(

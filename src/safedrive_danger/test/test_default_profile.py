@@ -449,3 +449,17 @@ def test_a_steady_approach_is_measured_over_the_whole_onset_window():
     assert closing == pytest.approx(2.78, abs=3.0 * closing_std)
     assert gap == pytest.approx(10.0 - 2.78 * 3.0, abs=3.0 * gap_std)
     assert result.onset_z < 3.5 and math.isnan(result.onset_s)
+
+
+def test_track_age_and_crossing_persistence_are_tested_side_by_side():
+    # A new track of a crossing cyclist, significant from its 5th frame: the crossing
+    # counts at the age limit (10 frames), not 3 frames after it.
+    evaluator = DangerEvaluator(CONFIG)
+    criteria = []
+    for age in range(5, 13):
+        cyclist = obj(12.0, 8.33, lateral=-6.0, cls='Cyclist', closing_std=0.3,
+                      lateral_std=0.2, velocity_lateral_mps=4.2, velocity_lateral_std_mps=0.5,
+                      age_frames=age)
+        criteria.append(evaluator.evaluate(0.1 * age, 8.33, [cyclist]).objects[0].criterion)
+    first = 5 + criteria.index(CRITERION_INTERSECTION)
+    assert first == CONFIG.crossing_min_track_age_frames
