@@ -60,6 +60,23 @@ def car_track(track_id, longitudinal_m, missed=0):
     return track
 
 
+def handshake(peer):
+    """Send a probe frame until it is drawn: that our writers count viz's readers as
+    matched does not mean viz's readers have matched our writers (a volatile reader drops
+    what comes before), so a frame sent at once can be lost. Its status (invalid,
+    'connection probe') differs from every test frame's, so no rate limit skips those."""
+    probe = Danger(valid=False, invalid_reason='connection probe')
+    deadline = time.monotonic() + TIMEOUT_S
+    while not peer.got['markers'] and time.monotonic() < deadline:
+        peer.send(STAMP_NS - 10_000_000_000, [car_track(1, 30.0)], probe)
+        time.sleep(0.2)
+    assert peer.got['markers'], 'viz never drew the probe frame'
+    time.sleep(0.3)   # the probe's repeats drain
+    for received in peer.got.values():
+        if received is not peer.got['tf']:
+            received.clear()
+
+
 @contextlib.contextmanager
 def running_viz(*parameters):
     """The viz node (with `-p name:=value` parameters) and a connected peer."""
@@ -69,6 +86,7 @@ def running_viz(*parameters):
         try:
             peer.wait_connected([peer.detections, peer.tracks, peer.danger],
                                 ['viz/image_markers', 'viz/tracks'])
+            handshake(peer)
             yield peer, process
         finally:
             peer.close()
