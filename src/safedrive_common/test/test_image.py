@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """safedrive_common.image: Image CDR read without rclpy's copy, against rclpy's own
-serialization (real KITTI pixels, every encoding, odd string lengths)."""
-import cv2
+serialization (a KITTI-sized frame, every encoding, odd string lengths). The detect node's
+tests run the same reading on real KITTI frames over DDS."""
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
@@ -9,12 +9,12 @@ from safedrive_common.image import (array_to_image, image_from_cdr, image_to_arr
                                     image_to_rgb, ImageFormatError)
 from sensor_msgs.msg import Image
 
-FRAME = 'raw/2011_09_26/2011_09_26_drive_0052_sync/image_02/data/0000000000.png'
-
 
 @pytest.fixture(scope='module')
-def kitti_rgb(kitti_dir):
-    return np.ascontiguousarray(cv2.imread(str(kitti_dir / FRAME))[..., ::-1])
+def kitti_rgb():
+    """1242x375 rgb8 with every byte position distinct mod 251 (a shifted read shows)."""
+    return (np.arange(375 * 1242 * 3, dtype=np.int64) % 251).astype(np.uint8).reshape(
+        375, 1242, 3)
 
 
 @pytest.mark.parametrize('encoding, frame_id', [('rgb8', 'camera_optical_frame'),

@@ -3,12 +3,12 @@
 both run a subscription callback and a steady-clock timer."""
 import time
 
+from builtin_interfaces.msg import Time
 import pytest
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from safedrive_common import node_main
-from std_msgs.msg import String
 
 
 @pytest.fixture
@@ -29,14 +29,14 @@ def test_the_executor_choice_spins_callbacks_and_timers(context, monkeypatch, ch
     assert isinstance(executor, SingleThreadedExecutor) == single, type(executor)
     node = rclpy.create_node('executor_choice_test')
     got, ticks = [], []
-    node.create_subscription(String, 'executor_choice', lambda m: got.append(m.data), 10)
-    publisher = node.create_publisher(String, 'executor_choice', 10)
+    node.create_subscription(Time, 'executor_choice', lambda m: got.append(m.sec), 10)
+    publisher = node.create_publisher(Time, 'executor_choice', 10)
     node.create_timer(0.05, lambda: ticks.append(1),
                       clock=Clock(clock_type=ClockType.STEADY_TIME))
     executor.add_node(node)
     deadline = time.monotonic() + 10.0
     while (not got or len(ticks) < 3) and time.monotonic() < deadline:
-        publisher.publish(String(data='x'))
+        publisher.publish(Time(sec=7))
         executor.spin_once(timeout_sec=node_main.SPIN_SLICE_S)
     node.destroy_node()
     assert got and len(ticks) >= 3, (got, ticks)
