@@ -26,6 +26,7 @@ setup(
             'safedrive-eval-egomotion = safedrive_eval.egomotion.eval_tool:main',
             'safedrive-eval-ranging = safedrive_eval.ranging.eval_tool:main',
             'safedrive-eval-tracker = safedrive_eval.tracker.report:main',
+            'safedrive-eval-tracker-noise = safedrive_eval.tracker.noise_check:main',
         ],
     },
 )
