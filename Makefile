@@ -51,6 +51,7 @@ eval-ranging: env
 eval-tracker: env
 	mkdir -p $(OUT)/tracker
 	$(VENV)/bin/safedrive-eval-tracker --kitti-tracking $(TRACKING) --out $(OUT)/tracker/kitti_tracking.txt --tracks-csv $(OUT)/tracker/tracks.csv
+	$(VENV)/bin/safedrive-eval-tracker-noise --kitti-tracking $(TRACKING) | tee $(OUT)/tracker/noise.txt
 
 eval-egomotion: env
 	$(VENV)/bin/safedrive-eval-egomotion --kitti $(KITTI) --out $(OUT)/egomotion
