@@ -166,3 +166,17 @@ def test_report_command_prints_one_table_per_profile(capsys, tmp_path):
     assert 'Profile default:' in printed and 'Profile paper:' in printed
     assert printed.count('| CCRs 30 km/h') == 2 and 'safedrive-eval-ranging' in printed
     assert out.read_text().strip() == printed.strip()
+
+
+# Non-collision runs that reached level 2 or EBA in earlier rounds (README: the seeds and
+# their causes; beyond the 3 test seeds, so the suite above does not see them).
+EARLIER_FALSE_ALARMS = {'creeping queue, 3 m, 5 km/h': (5, 14),
+                        'parked car on kerb side (2.2 m) 30 km/h': (3, 6),
+                        'parked row (2.5 m) 30 km/h': (4, 13)}
+
+
+def test_earlier_false_alarm_runs_stay_at_level_1_at_most():
+    specs = {spec.name: spec for spec in SPECS}
+    for name, seeds in EARLIER_FALSE_ALARMS.items():
+        results = run_suite([specs[name]], seeds, profiles=('default',), noise=NOISE)
+        assert [r.max_level for r in results] == [min(r.max_level, 1) for r in results], name
