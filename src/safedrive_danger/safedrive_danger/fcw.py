@@ -410,8 +410,12 @@ def evaluate_object(obj, ego_speed_mps, accel, config, fit=None, crossing_frames
     acceleration, its std) and `fit` (see kinematics) from safedrive_danger.history.
     """
     zone = zone_of(obj, config)
-    if zone != ZONE_IGNORED and obj.longitudinal_m <= 0.0:
-        zone = ZONE_IGNORED      # alongside or behind the bumper: no forward collision
+    measured_ahead = obj.measured and obj.measured_longitudinal_m > 0.0
+    if zone != ZONE_IGNORED and obj.longitudinal_m <= 0.0 and not measured_ahead:
+        # Alongside or behind the bumper: no forward collision. Not while this frame's
+        # measurement puts it ahead (on the suite the tracker's estimate of a car 0.5 m
+        # ahead overshot to -0.2 m in the last 0.2 s before the impact).
+        zone = ZONE_IGNORED
     if zone == ZONE_IGNORED or (not obj.confirmed and not config.use_tentative_tracks):
         return _result(obj, zone, CRITERION_NONE, 0.0, None, math.inf)
     kin = kinematics(obj, accel, config, fit, crossing_frames, ego_speed_mps)

@@ -463,3 +463,14 @@ def test_track_age_and_crossing_persistence_are_tested_side_by_side():
         criteria.append(evaluator.evaluate(0.1 * age, 8.33, [cyclist]).objects[0].criterion)
     first = 5 + criteria.index(CRITERION_INTERSECTION)
     assert first == CONFIG.crossing_min_track_age_frames
+
+
+def test_a_track_behind_the_bumper_that_its_measurement_puts_ahead_is_not_ignored():
+    from safedrive_danger.levels import ZONE_IGNORED
+    overshot = obj(-0.2, 2.8, measured_longitudinal_m=0.5, measured_longitudinal_std_m=0.9)
+    assert evaluate(overshot, 2.8).zone != ZONE_IGNORED
+    behind = obj(-0.2, 2.8, measured_longitudinal_m=-0.1, measured_longitudinal_std_m=0.9)
+    assert evaluate(behind, 2.8).zone == ZONE_IGNORED
+    coasting = obj(-0.2, 2.8, measured=False, measured_longitudinal_m=0.5,
+                   measured_longitudinal_std_m=0.9)
+    assert evaluate(coasting, 2.8).zone == ZONE_IGNORED
