@@ -33,10 +33,6 @@ _SPLIT = ('the tracker splits the track of the braking lead (heavy-tailed ranges
           'constant-velocity filter); the new track has too short a history for the onset '
           'fit and a velocity sigma above max_velocity_std_mps')
 KNOWN_MISSES = {
-    ('CCRs 10 km/h', 'EBA before impact'): 'closing 2.8 m/s; the last 4.3 m are below '
-    'the image (size-cue ranges): EBA needs gap and closing speed at 2 sigma, and the '
-    'tracker puts the car behind the bumper in some runs',
-    ('CCRm 30 km/h', 'EBA before impact'): 'closing 2.8 m/s, as CCRs 10 km/h',
     ('lead brakes -4 m/s2, 20 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
     ('lead brakes -4 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
     ('lead brakes -6 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
