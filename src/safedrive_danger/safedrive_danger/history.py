@@ -216,7 +216,8 @@ class RangeFit:
                           -0.5 * after ** 2], axis=2)               # (onsets, points, 3)
         design = model / sigma[None, :, None]
         normal = np.einsum('kni,knj->kij', design, design)
-        usable = np.linalg.cond(normal) <= 1e12
+        eigenvalues = np.linalg.eigvalsh(normal)
+        usable = (eigenvalues[:, 0] > 0.0) & (eigenvalues[:, -1] <= 1e12 * eigenvalues[:, 0])
         if not usable.any():
             return None
         model, design, normal = model[usable], design[usable], normal[usable]
@@ -423,7 +424,10 @@ def _weighted_fit(t, x, sigma, terms):
         return None
     design = np.vander(t, terms, increasing=True) / sigma[:, None]
     normal = design.T @ design
-    if np.linalg.cond(normal) > 1e12:
+    # 2-norm condition number of the symmetric normal matrix: its eigenvalue ratio (as
+    # np.linalg.cond gives it, without an SVD).
+    eigenvalues = np.linalg.eigvalsh(normal)
+    if not eigenvalues[0] > 0.0 or eigenvalues[-1] / eigenvalues[0] > 1e12:
         return None
     covariance = np.linalg.inv(normal)
     return covariance @ design.T @ (x / sigma), covariance
