@@ -95,7 +95,8 @@ def format_table(columns, rows):
 
 
 def build_report(seeds, profiles=('default', 'paper'), noise=None):
-    """{profile: table text}, {profile: [missed target]}."""
+    """{profile: table text}, {profile: [missed target]}, {profile: danger core CPU ms
+    per frame}."""
     noise = noise or default_noise()
     specs = all_scenarios()
     results = run_suite(specs, seeds, profiles, noise=noise)
@@ -109,7 +110,9 @@ def build_report(seeds, profiles=('default', 'paper'), noise=None):
             rows[profile].append(row)
         for profile, checks in verdicts.items():
             failures[profile] += [f'{spec.name}: {name}' for name, ok in checks if not ok]
-    return {p: format_table(COLUMNS, rows[p]) for p in profiles}, failures
+    cpu_ms = {p: 1e3 * sum(r.danger_cpu_s for r in results if r.profile == p)
+              / max(sum(r.frames for r in results if r.profile == p), 1) for p in profiles}
+    return {p: format_table(COLUMNS, rows[p]) for p in profiles}, failures, cpu_ms
 
 
 def main(argv=None):
@@ -127,7 +130,7 @@ def main(argv=None):
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     noise = {'measured': default_noise, 'label-boxes': NoiseModel.label_boxes,
              'quadratic': NoiseModel}[args.noise]()
-    tables, failures = build_report(seeds, noise=noise)
+    tables, failures, cpu_ms = build_report(seeds, noise=noise)
     source = noise.source or 'sigma = 0.001 d^2, lateral 0.1-0.2 m'
     lines = [f'Danger scenario suite: {args.seeds} noise seeds per scenario, 10 Hz, '
              'truth -> ranging noise -> kalman tracker -> danger.',
@@ -144,6 +147,9 @@ def main(argv=None):
     for profile, failed in failures.items():
         lines.append(f'{profile}: {len(failed)} target(s) missed'
                      + ''.join(f'\n  - {f}' for f in failed))
+    lines.append('Danger core CPU (time.process_time, this machine, tracker excluded): '
+                 + ', '.join(f'{p} {ms:.3f} ms' for p, ms in
+                             cpu_ms.items()) + ' per frame.')
     lines.append(f'({time.monotonic() - started:.1f} s)')
     text = '\n'.join(lines)
     print(text)

@@ -12,10 +12,12 @@ once, and its tracks through both danger profiles. What is measured per run:
   leads are judged on);
 - the number of warnings (rises from no warning to level >= 1) and the highest level;
 - the impact speed without braking and with the ego braking at mu*g from the EBA request
-  plus the brake latency (truth re-simulated; the warning timing is judged without it).
+  plus the brake latency (truth re-simulated; the warning timing is judged without it);
+- the CPU time (time.process_time) of the danger core alone, per frame.
 """
 from dataclasses import dataclass, fields
 import math
+import time
 
 import numpy as np
 from safedrive_common.scenarios import measure, NoiseModel
@@ -48,6 +50,8 @@ class RunResult:
     level2_after_brake_s: float = math.nan      # first level >= 2 at or after the onset
     impact_speed_mps: float = math.nan
     impact_speed_with_eba_mps: float = math.nan
+    danger_cpu_s: float = 0.0                   # time.process_time of the danger core
+    frames: int = 0
 
 
 def target_ttc_s(frame):
@@ -115,12 +119,15 @@ def impact_speed_mps(spec, scenario, ego_axis):
 
 
 def evaluate_run(spec, scenario, tracks_per_frame, config, seed, eba_deceleration_mps2):
+    started = time.process_time()
     levels = levels_over_time(scenario, tracks_per_frame, config)
+    cpu_s = time.process_time() - started
     times = [frame.t_s for frame in scenario.frames]
     result = RunResult(scenario=spec.name, group=spec.group, profile=config.profile,
                        seed=seed, collision=scenario.collision,
                        impact_s=scenario.events.get('impact_s', math.nan),
-                       max_level=max(levels, default=0))
+                       max_level=max(levels, default=0), danger_cpu_s=cpu_s,
+                       frames=len(levels))
     result.warnings = sum(1 for before, now in zip([0] + levels, levels)
                           if before < LEVEL_1 <= now)
     first, level3, eba = (_first(levels, m) for m in (LEVEL_1, LEVEL_3, LEVEL_EBA))
