@@ -30,10 +30,28 @@ CLOCK_HZ = 10.0
 # detector's depth-1 image queue would turn into drops that are the player's, not its own.
 MAX_LATENESS_S = 0.02
 # Subscribers each topic needs from the graph's own nodes before a bag may start.
-GRAPH_SUBSCRIPTIONS = {
-    '/camera/image_raw': 1, '/camera/camera_info': 1, '/detections': 1,
-    '/ranged_objects': 1, '/tracks': 1, '/danger': 1,
+# What each node subscribes to under the default topic names. Before the bag plays, every
+# one of them must be seen: a node that subscribes late (the last started, under load)
+# loses the first frames, and counting one subscriber a topic let the danger node's
+# /tracks subscription be stood in for by viz's.
+NODE_SUBSCRIPTIONS = {
+    'safedrive-detect': ('/camera/image_raw',),
+    'safedrive-ranging': ('/camera/camera_info', '/detections'),
+    'safedrive-tracker': ('/ranged_objects', '/vehicle/twist', '/camera/camera_info'),
+    'safedrive-danger': ('/tracks', '/vehicle/twist'),
+    'safedrive-haptics': ('/danger',),
+    'safedrive-viz': ('/detections', '/ranged_objects', '/tracks', '/danger'),
+    'safedrive-egomotion': ('/camera/image_raw', '/camera/camera_info', '/detections'),
 }
+
+
+def expected_subscriptions(graph):
+    """{topic: subscriber count} of the graph's processes (by executable name)."""
+    counts = {}
+    for spec in graph:
+        for topic in NODE_SUBSCRIPTIONS.get(Path(spec.argv[0]).name, ()):
+            counts[topic] = counts.get(topic, 0) + 1
+    return counts
 
 
 def executable(name):
@@ -77,6 +95,7 @@ class GraphSession:
         sim = ProcessSpec('haptics_sim', [executable('safedrive-haptics-sim'),
                                           '--link', str(self.pty_link)],
                           ready_line='SIM port', required=False)
+        self.subscriptions = expected_subscriptions(graph)
         self.launcher = Launcher([sim, *graph], log_dir=self.logs)
         self.say = self.launcher.say
 
@@ -95,11 +114,11 @@ class GraphSession:
         return {name: p.pid for name, p in self.launcher.children.items()}
 
     def wait_until_connected(self, extra_subscribers=0, not_extra=()):
-        """Poll the ROS graph until every topic has its subscribers (+ the recorder's)."""
+        """Poll the ROS graph until every node's subscriptions are seen (+ the recorder's)."""
         import rclpy
 
         expected = {t: n + (extra_subscribers if t not in not_extra else 0)
-                    for t, n in GRAPH_SUBSCRIPTIONS.items()}
+                    for t, n in self.subscriptions.items()}
         rclpy.init()
         node = rclpy.create_node('safedrive_session_probe')
         try:
@@ -125,7 +144,7 @@ class GraphSession:
         the recorder listens."""
         self.stop_recording()
         self.recorder_excludes = set(exclude) | (
-            set(GRAPH_SUBSCRIPTIONS) - set(topics) if topics is not None else set())
+            set(self.subscriptions) - set(topics) if topics is not None else set())
         selection = list(topics) if topics is not None else ['--all']
         self.recorder = subprocess.Popen(
             [executable('safedrive-record'), '-o', str(bag_dir), *selection,
