@@ -53,6 +53,8 @@ class PlayOptions:
     wait_for_subscribers_s: float = 5.0   # bounded wait before the first message; 0: none
     wait_topics: list = None          # output topics that must be matched; None: all
     min_subscribers: int = 1          # subscribers each wait topic needs before playing
+    expected_subscribers: dict = None  # {topic: n}: per-topic minimum (what a graph knows
+    #                                   it runs; the player's own discovery may lag)
     publish_log: str = None           # CSV file: topic, bag stamp ns, publish time ns (UTC)
     preload_mb: float = 0.0           # read and decode before playing until this is held
     max_lateness_s: float = None      # later than this: shift the schedule; None: catch up
@@ -204,7 +206,9 @@ class BagPlayer:
             # reader still matching would miss the first messages. A latched topic
             # (/tf_static) reaches later subscribers anyway: no minimum for it.
             known = self.node.count_subscribers(topic)
-            needed = known if topic in latched else max(self.options.min_subscribers, known)
+            expected = (self.options.expected_subscribers or {}).get(
+                topic, self.options.min_subscribers)
+            needed = known if topic in latched else max(expected, known)
             return publisher.get_subscription_count() >= needed
 
         while True:
@@ -423,6 +427,9 @@ def build_parser():
                         help='write topic,bag stamp ns,publish time ns per message')
     parser.add_argument('--min-subscribers', type=int, default=1, metavar='N',
                         help='subscribers each waited-for topic needs (default 1)')
+    parser.add_argument('--expect', nargs='+', default=[], metavar='TOPIC=N',
+                        help='a topic needs N subscribers before playing (overrides '
+                        '--min-subscribers for it; /clock counts too)')
     parser.add_argument('--wait-topics', nargs='+', metavar='TOPIC',
                         help='output topics to wait for (default: all played topics)')
     parser.add_argument('--max-lateness', type=float, default=None, metavar='S',
@@ -435,13 +442,30 @@ def build_parser():
     return parser
 
 
+def _expected_subscribers(pairs):
+    """{topic: n} of --expect TOPIC=N arguments; a wrong one is a usage error."""
+    expected = {}
+    for pair in pairs:
+        topic, _, count = pair.rpartition('=')
+        if not topic.startswith('/') or not count.isdigit():
+            raise ValueError(f'--expect {pair!r}: expected /topic=N (N subscribers)')
+        expected[topic] = int(count)
+    return expected
+
+
 def main(argv=None):
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        expected = _expected_subscribers(args.expect)
+    except ValueError as error:
+        parser.error(str(error))
     options = PlayOptions(
         rate=args.rate, loop=args.loop, start_s=args.start, topics=args.topics,
         exclude=args.exclude, clock=args.clock, clock_hz=args.clock_hz, decompress=args.decompress,
         wait_for_subscribers_s=args.wait_for_subscribers, wait_topics=args.wait_topics,
         min_subscribers=args.min_subscribers, publish_log=args.publish_log,
+        expected_subscribers=expected,
         preload_mb=args.preload, max_lateness_s=args.max_lateness)
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):

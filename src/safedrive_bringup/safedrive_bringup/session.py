@@ -46,12 +46,27 @@ NODE_SUBSCRIPTIONS = {
 
 
 def expected_subscriptions(graph):
-    """{topic: subscriber count} of the graph's processes (by executable name)."""
+    """{topic: subscriber count} of the graph's processes (by executable name, with the
+    topic remappings of their command lines)."""
     counts = {}
     for spec in graph:
+        remapped = _remappings(spec.argv)
         for topic in NODE_SUBSCRIPTIONS.get(Path(spec.argv[0]).name, ()):
+            topic = remapped.get(topic, topic)
             counts[topic] = counts.get(topic, 0) + 1
     return counts
+
+
+def _remappings(argv):
+    """{'/from': '/to'} of a node's `-r from:=to` topic arguments (names made absolute
+    as in the root namespace, where the session runs every node)."""
+    pairs = [argv[i + 1] for i, arg in enumerate(argv[:-1]) if arg in ('-r', '--remap')]
+    remapped = {}
+    for pair in pairs:
+        source, _, target = pair.partition(':=')
+        if target and not source.startswith('__'):
+            remapped['/' + source.lstrip('/')] = '/' + target.lstrip('/')
+    return remapped
 
 
 def executable(name):
@@ -96,6 +111,7 @@ class GraphSession:
                                           '--link', str(self.pty_link)],
                           ready_line='SIM port', required=False)
         self.subscriptions = expected_subscriptions(graph)
+        self.node_count = len(graph)       # with sim time each node subscribes to /clock
         self.launcher = Launcher([sim, *graph], log_dir=self.logs)
         self.say = self.launcher.say
 
@@ -168,14 +184,22 @@ class GraphSession:
     def play(self, bag, rate=1.0, drain_s=3.0, publish_log=None):
         """Replay `bag` (blocking); then give the pipeline `drain_s` to finish."""
         self.say(f'playing {bag} at rate {rate}')
-        # Each played topic needs a node and, while recording, the recorder matched before
-        # the first message; the player also waits for every subscriber it knows of.
+        # Each played topic needs its nodes and, while recording, the recorder matched
+        # before the first message, and /clock every node (else a node's clock reads 0 and
+        # the danger node rightly calls its tracks invalid); the player also waits for
+        # every subscriber it knows of.
         recorded = self.recorder is not None and not self.recorder_excludes
         subscribers = 1 + recorded
+        expected = {topic: count + (self.recorder is not None
+                                    and topic not in self.recorder_excludes)
+                    for topic, count in self.subscriptions.items()}
+        if self.sim_time:
+            expected['/clock'] = self.node_count
         player = subprocess.Popen(
             [executable('safedrive-play'), str(bag), '--rate', str(rate), '--decompress',
              '--preload', str(PRELOAD_MB), '--max-lateness', str(MAX_LATENESS_S),
              '--wait-for-subscribers', '30', '--min-subscribers', str(subscribers),
+             '--expect', *(f'{topic}={count}' for topic, count in sorted(expected.items())),
              *(['--clock', '--clock-hz', str(CLOCK_HZ)] if self.sim_time else []),
              *(['--publish-log', str(publish_log)] if publish_log else [])],
             env=os.environ.copy(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
