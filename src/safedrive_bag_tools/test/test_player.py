@@ -309,3 +309,19 @@ def test_a_stalled_player_shifts_its_schedule_instead_of_a_burst(bag_0002, liste
     else:
         assert min(gaps) < 0.03, gaps   # the backlog in a burst
         assert 'fell behind' not in player.output()
+
+
+def test_expect_waits_for_the_subscribers_a_graph_runs(bag_0002, listener_factory):
+    """--expect TOPIC=N: the player's own discovery may not know every subscriber yet; the
+    graph that starts it does. One listener of the two expected: it waits, then says so."""
+    listener_factory({'/vehicle/twist': 'geometry_msgs/msg/TwistStamped'})
+    with play(bag_0002, '--topics', '/vehicle/twist', '--wait-for-subscribers', '2',
+              '--expect', '/vehicle/twist=2') as player:
+        assert player.process.wait(60) == 0
+    assert '[play] started without subscribers on: /vehicle/twist' in player.output()
+
+
+def test_a_malformed_expect_is_a_usage_error(bag_0002):
+    with play(bag_0002, '--expect', 'camera=2') as player:
+        assert player.process.wait(30) == 2
+    assert "--expect 'camera=2': expected /topic=N" in player.output()
