@@ -354,6 +354,12 @@ def level_score(kin, level, ego_speed_mps, vulnerability, config):
     gap = kin.gap_m + k * kin.gap_std_m
     closing = significant_closing(kin, k, config)
     accel = significant_accel(kin, k, config)
+    if level > 0 and ego_speed_mps is None:
+        # Without the ego speed the lead's speed is unknown, so is how long its deceleration
+        # can last (a lead stops): levels 2, 3 and EBA rest on the measured gap and closing
+        # speed only. (KITTI 0052, camera only, before egomotion is valid: a young track's
+        # onset fit read -10 m/s^2 for a lead at 2 m/s 5 m ahead, TTI 0.8 s, level 3.)
+        accel = 0.0
     if level > 0 and ego_speed_mps is not None:
         # Levels 2, 3 and EBA ask for braking, and braking removes at most the ego's own
         # speed: an object closing faster comes towards the ego by itself (on the suite's

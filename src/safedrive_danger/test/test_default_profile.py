@@ -173,6 +173,16 @@ def test_braking_lead_is_warned_from_its_significant_deceleration():
     assert braking.acceleration_longitudinal_mps2 == -5.0
 
 
+def test_without_ego_speed_a_deceleration_never_raises_above_level_1():
+    # KITTI 0052, camera only, before egomotion was valid: a lead 5 m ahead closing at
+    # 2 m/s whose young track's onset fit read 10 m/s^2. Its speed (ego - closing) is
+    # unknown, so how long it can keep braking is too: only level 1 may use it.
+    assert evaluate(obj(5.0, 2.0), None, accel=(10.0, 1.0)).haptic_level <= LEVEL_1
+    assert evaluate(obj(5.0, 2.0), None).haptic_level <= LEVEL_1
+    # The same deceleration with the ego speed known escalates (the lead at 12 m/s).
+    assert evaluate(obj(5.0, 2.0), 14.0, accel=(10.0, 1.0)).haptic_level > LEVEL_1
+
+
 def test_without_ego_speed_relative_motion_still_decides():
     car = obj(8.0, 10.0)
     result = evaluate(car, None)
