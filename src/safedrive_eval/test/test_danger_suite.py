@@ -29,14 +29,14 @@ SNR_NEEDED = 3.0
 
 # Misses that are not out of reach by the SNR arithmetic and fail on the test seeds;
 # causes in the README (20 seeds).
-_SPLIT = ('the tracker splits the track of the braking lead (heavy-tailed ranges against a '
-          'constant-velocity filter); the new track has too short a history for the onset '
-          'fit and a velocity sigma above max_velocity_std_mps')
+_LAG = ('the constant-velocity filter lags the braking lead (about 5 m/s 1.2 s after the '
+        'onset at -6 m/s2) and in some runs loses it; the onset fit alone does not reach '
+        'its significance in time')
 KNOWN_MISSES = {
-    ('lead brakes -4 m/s2, 20 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
-    ('lead brakes -4 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
-    ('lead brakes -6 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
-    ('lead brakes -8 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _SPLIT,
+    ('lead brakes -4 m/s2, 20 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LAG,
+    ('lead brakes -4 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LAG,
+    ('lead brakes -6 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LAG,
+    ('lead brakes -8 m/s2, 30 m, 50 km/h', 'first warning >= 2.1 s before impact'): _LAG,
 }
 
 
