@@ -17,6 +17,8 @@ def test_the_camera_only_graph_counts_egomotion_too():
     graph = load_graph(CONFIG / 'graph_camera_only.yaml', {'HAPTICS_PORT': 'x'})
     counts = expected_subscriptions(graph)
     assert counts['/camera/image_raw'] == 2 and counts['/detections'] == 3
+    # tracker and danger read the camera's ego speed under its remapped name
+    assert counts['/vehicle/twist_camera'] == 2 and '/vehicle/twist' not in counts
 
 
 def test_every_graph_node_is_known():
