@@ -61,6 +61,8 @@ danger-scenarios: env
 	$(VENV)/bin/safedrive-danger-scenarios --seeds 20 --out $(OUT)/danger_scenarios.md
 
 # The ROS user's path: the whole workspace built and tested with colcon (under out/colcon).
+# Packages are tested one after another: their tests share this run's ROS domain, and two
+# packages' nodes on the same topics at once would hear each other.
 # The wheels' ament index and CMake configs live in the venv (safedrive_msgs builds with them).
 COLCON := PATH=$(CURDIR)/$(VENV)/bin:$$PATH AMENT_PREFIX_PATH=$(CURDIR)/$(VENV) \
 	CMAKE_PREFIX_PATH=$(CURDIR)/$(VENV) $(VENV)/bin/colcon --log-base $(OUT)/colcon/log
@@ -68,6 +70,7 @@ COLCON_BASES := --build-base $(OUT)/colcon/build --install-base $(OUT)/colcon/in
 colcon-test: env
 	$(COLCON) build --symlink-install --base-paths src $(COLCON_BASES)
 	$(COLCON) test --base-paths src $(COLCON_BASES) --return-code-on-test-failure \
+		--executor sequential \
 		--test-result-base $(OUT)/colcon/test_results
 	$(COLCON) test-result --verbose --test-result-base $(OUT)/colcon/test_results
 
