@@ -129,9 +129,9 @@ class RangeFit:
             fit = self._fit(recent, stamp_s)
             track.last_fit = (stamp_s, fit)
             if fit is not None and self.onset_window_s > 0.0:
-                ranges = [h for h in history if h[5]]
-                best = self._onset_search(ranges, stamp_s)
-                steady = self._steady(ranges, stamp_s)
+                inliers = self._line_inliers([h for h in history if h[5]], stamp_s)
+                best = self._onset_search(inliers)
+                steady = self._steady(inliers)
                 if steady is not None:
                     fit = replace(fit, onset_z=math.inf if best is None else best[0],
                                   steady=steady)
@@ -151,9 +151,25 @@ class RangeFit:
         chi2 = float(np.sum((residual / sigma) ** 2)) / dof
         return math.sqrt(min(max(chi2, self.min_noise_share), 1.0 / self.min_noise_share))
 
-    def _steady(self, history, stamp_s):
+    def _line_inliers(self, history, stamp_s):
+        """(span of the history [s], then t rel. now, x, sigma of the points within
+        outlier_sigma of a straight line through them), or None with too few points.
+        The steady-approach line and the onset search both start from these."""
+        if len(history) < 2 * self.min_points:
+            return None
+        t, x, sigma = (np.array(v, float) for v in list(zip(*history))[:3])
+        t = t - stamp_s
+        line = _weighted_fit(t, x, sigma, 2)
+        if line is None:
+            return None
+        residual = x - np.polyval(line[0][::-1], t)
+        keep = np.abs(residual) <= self.outlier_sigma * sigma * self._noise_scale(
+            residual, sigma, 2)
+        return t[-1] - t[0], t[keep], x[keep], sigma[keep]
+
+    def _steady(self, inliers):
         """((gap, sigma), (closing, sigma)) now of a straight line through the ranges of
-        onset_window_s, or None.
+        onset_window_s (their _line_inliers), or None.
 
         For a steady approach this is the sharpest estimate there is: twice the window of
         the range fit gives 2.8 times smaller a closing-speed sigma (at the camera's near
@@ -161,26 +177,17 @@ class RangeFit:
         outlier_sigma (of the residual-scaled sigma) are dropped, the sigma is scaled as the
         onset fit's. The caller uses it only while no braking shows (RangeFitResult.onset_z).
         """
-        if len(history) < 2 * self.min_points:
+        if inliers is None:
             return None
-        t, x, sigma = (np.array(v, float) for v in list(zip(*history))[:3])
-        t = t - stamp_s
-        if t[-1] - t[0] < 0.5 * self.onset_window_s:
+        span_s, t, x, sigma = inliers
+        if span_s < 0.5 * self.onset_window_s or len(t) < 2 * self.min_points:
             return None
         line = _weighted_fit(t, x, sigma, 2)
         if line is None:
             return None
-        residual = x - np.polyval(line[0][::-1], t)
-        keep = np.abs(residual) <= self.outlier_sigma * sigma * self._noise_scale(
-            residual, sigma, 2)
-        if keep.sum() < 2 * self.min_points:
-            return None
-        line = _weighted_fit(t[keep], x[keep], sigma[keep], 2)
-        if line is None:
-            return None
         coef, cov = line
-        residual = x[keep] - np.polyval(coef[::-1], t[keep])
-        cov = cov * self._noise_scale(residual, sigma[keep], 2) ** 2
+        residual = x - np.polyval(coef[::-1], t)
+        cov = cov * self._noise_scale(residual, sigma, 2) ** 2
         return ((float(coef[0]), float(math.sqrt(cov[0, 0]))),
                 (float(-coef[1]), float(math.sqrt(cov[1, 1]))))
 
@@ -192,20 +199,12 @@ class RangeFit:
         chi2 = np.sum((residuals / sigma[None, :]) ** 2, axis=1) / dof
         return np.sqrt(np.clip(chi2, self.min_noise_share, 1.0 / self.min_noise_share))
 
-    def _onset_search(self, history, stamp_s):
+    def _onset_search(self, inliers):
         """(z = a / sigma_a, onset time rel. now, coefficients, covariance) of the best
-        braking onset, or None when there is none to search."""
-        if len(history) < 2 * self.min_points:
+        braking onset among the _line_inliers, or None when there is none to search."""
+        if inliers is None:
             return None
-        t, x, sigma = (np.array(v, float) for v in list(zip(*history))[:3])
-        t = t - stamp_s
-        line = _weighted_fit(t, x, sigma, 2)
-        if line is None:
-            return None
-        residual = x - np.polyval(line[0][::-1], t)
-        keep = np.abs(residual) <= self.outlier_sigma * sigma * self._noise_scale(
-            residual, sigma, 2)
-        t, x, sigma = t[keep], x[keep], sigma[keep]
+        _, t, x, sigma = inliers
         # Every candidate onset at once (one 3x3 system per onset; a loop over ~25 onsets
         # cost most of the danger node's CPU).
         onsets = t[(t <= -self.onset_min_after_s + 1e-6) & (t > t.min() + 0.3)]
@@ -233,7 +232,7 @@ class RangeFit:
     def _onset(self, history, stamp_s):
         """(onset time rel. now, a, sigma_a, (closing now, sigma)) of the best braking
         onset, or None when none is beyond onset_sigma."""
-        best = self._onset_search(history, stamp_s)
+        best = self._onset_search(self._line_inliers(history, stamp_s))
         return None if best is None or best[0] < self.onset_sigma else _onset_values(best)
 
     def _fit(self, history, stamp_s):
