@@ -39,7 +39,8 @@ def detection(class_name, box):
     return msg
 
 
-def test_node_ranges_detections_once_it_has_a_valid_camera(ros_node, kitti_dir):
+def _ranging_io(ros_node, kitti_dir):
+    """(day calibration, received ranged_objects, detections and camera_info publishers)."""
     calibration = read_raw_camera_calibration(
         kitti_dir / 'raw' / '2011_09_26' / 'calib_cam_to_cam.txt')
     received = []
@@ -47,6 +48,11 @@ def test_node_ranges_detections_once_it_has_a_valid_camera(ros_node, kitti_dir):
                                  RESULT_QOS)
     detections_pub = ros_node.create_publisher(Detection2DArray, 'detections', RESULT_QOS)
     info_pub = ros_node.create_publisher(CameraInfo, 'camera/camera_info', STATE_PUBLISHER_QOS)
+    return calibration, received, detections_pub, info_pub
+
+
+def test_node_ranges_detections_once_it_has_a_valid_camera(ros_node, kitti_dir):
+    calibration, received, detections_pub, info_pub = _ranging_io(ros_node, kitti_dir)
 
     # A board 15 m ahead of the bumper, 0.3 m left, of a car's typical size.
     camera = CameraModel(calibration.P_rect, CameraMount())
@@ -122,13 +128,7 @@ def test_bad_parameters_stop_the_node_with_a_clear_message(parameter, value):
 
 
 def test_default_node_publishes_sigmas_cues_and_the_pitch_it_used(ros_node, kitti_dir):
-    calibration = read_raw_camera_calibration(
-        kitti_dir / 'raw' / '2011_09_26' / 'calib_cam_to_cam.txt')
-    received = []
-    ros_node.create_subscription(RangedObjectArray, 'ranged_objects', received.append,
-                                 RESULT_QOS)
-    detections_pub = ros_node.create_publisher(Detection2DArray, 'detections', RESULT_QOS)
-    info_pub = ros_node.create_publisher(CameraInfo, 'camera/camera_info', STATE_PUBLISHER_QOS)
+    calibration, received, detections_pub, info_pub = _ranging_io(ros_node, kitti_dir)
     camera = CameraModel(calibration.P_rect, CameraMount())
     msg = Detection2DArray()
     msg.header.stamp.sec = 7
