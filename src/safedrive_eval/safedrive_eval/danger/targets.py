@@ -22,34 +22,35 @@ def _all(runs, predicate):
     return all(predicate(r) for r in runs)
 
 
+def _at_least(field, limit_s):
+    """check(runs): every run's `field` reaches limit_s (frame-grid rounding allowed)."""
+    return lambda runs: _all(runs, lambda r: getattr(r, field) >= limit_s - EPS_S)
+
+
+def _at_most(field, limit_s):
+    return lambda runs: _all(runs, lambda r: getattr(r, field) <= limit_s + EPS_S)
+
+
 def targets(spec):
     """[(name, check(runs) -> bool)] that apply to the scenario of `spec`."""
     checks = []
     if spec.group in ('CCRs', 'CCRm') and spec.ego_speed_mps >= 30.0 * KMH - 1e-9:
         checks.append((f'first warning at TTC >= {NHTSA_FCW_TTC_S} s',
-                       lambda runs: _all(runs, lambda r: r.ttc_first_warning_s
-                                         >= NHTSA_FCW_TTC_S - EPS_S)))
+                       _at_least('ttc_first_warning_s', NHTSA_FCW_TTC_S)))
     if spec.group == 'CCRb':
         checks.append((f'first warning <= {CCRB_MAX_DELAY_S} s after braking',
-                       lambda runs: _all(runs, lambda r: r.delay_after_brake_s
-                                         <= CCRB_MAX_DELAY_S + EPS_S)))
+                       _at_most('delay_after_brake_s', CCRB_MAX_DELAY_S)))
     if 'nhtsa_ttc_s' in spec.events:
         ttc = spec.events['nhtsa_ttc_s']
         checks.append((f'first warning at TTC >= {ttc} s',
-                       lambda runs: _all(runs, lambda r: r.ttc_first_warning_s >= ttc - EPS_S)))
-    if 'nhtsa_impact_s' in spec.events:
-        lead = spec.events['nhtsa_impact_s']
-        checks.append((f'first warning >= {lead} s before impact',
-                       lambda runs: _all(runs, lambda r: r.warning_before_impact_s
-                                         >= lead - EPS_S)))
-    if spec.group == 'braking lead':
-        checks.append((f'first warning >= {BRAKING_LEAD_MIN_WARNING_S} s before impact',
-                       lambda runs: _all(runs, lambda r: r.warning_before_impact_s
-                                         >= BRAKING_LEAD_MIN_WARNING_S - EPS_S)))
+                       _at_least('ttc_first_warning_s', ttc)))
+    lead_s = warning_lead_target_s(spec)
+    if lead_s is not None:
+        checks.append((f'first warning >= {lead_s} s before impact',
+                       _at_least('warning_before_impact_s', lead_s)))
     if spec.group in ('pedestrian', 'cyclist'):
         checks.append((f'first warning >= {CROSSING_MIN_LEAD_S} s before crossing point',
-                       lambda runs: _all(runs, lambda r: r.lead_before_crossing_s
-                                         >= CROSSING_MIN_LEAD_S - EPS_S)))
+                       _at_least('lead_before_crossing_s', CROSSING_MIN_LEAD_S)))
     if spec.group in COLLISION_GROUPS:
         checks.append(('EBA before impact',
                        lambda runs: _all(runs, lambda r: r.eba_s < r.impact_s)))
