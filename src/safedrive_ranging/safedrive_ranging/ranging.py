@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from safedrive_common.ranging_noise import FACE_WIDTH_SHARE, LATERAL_STD_FLOOR_M
 from safedrive_msgs.msg import RangedObject
 from safedrive_ranging.priors import CLASS_PRIORS, ClassPrior, GENERIC_PRIOR  # noqa: F401
 
@@ -105,7 +106,7 @@ class RangingConfig:
     # linearly from 1 at 25 m to this at 50 m.
     far_sigma_factor: float = 0.8
     longitudinal_std_floor_m: float = 0.15
-    lateral_std_floor_m: float = 0.15
+    lateral_std_floor_m: float = LATERAL_STD_FLOOR_M
     # What a box bottom is (range_boxes): 'near_face' (3D labels; the default detector's
     # 640x192 boxes of near cars on drive 0052 too) | 'visible' (boxes ending at the wheels:
     # the detector at 832x256 on drive 0052, README).
@@ -496,7 +497,7 @@ def _sigmas(camera, geometry, depth, log_std, cut, width_prior, lengths, config)
                   + config.longitudinal_std_floor_m ** 2)
     cx = camera.K[0, 2]
     tan_bearing = np.abs((x1 + x2) / 2 - cx) / fx
-    face = 0.2 * width_prior  # where on the near face the centre is: model error
+    face = FACE_WIDTH_SHARE * width_prior  # where on the near face the centre is
     face = np.where(cut['left'] | cut['right'], 0.5 * width_prior, face)
     lat = np.sqrt((tan_bearing * lon) ** 2 + (depth * config.box_edge_std_px / fx) ** 2
                   + face ** 2 + config.lateral_std_floor_m ** 2)

@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from safedrive_common.kitti import CAMERA_TO_BUMPER_M
+from safedrive_common.ranging_noise import FACE_WIDTH_SHARE, LATERAL_STD_FLOOR_M
 from safedrive_common.scenarios import (
     Measurement, STATUS_CUT_OFF_BOTTOM, STATUS_OK, STATUS_TRUNCATED_SIDE)
 
@@ -196,19 +197,15 @@ def measurement_std(config, longitudinal_m, lateral_m):
     return sigma_long, sigma_lat
 
 
-# The least lateral error ranging reports across the line of sight (safedrive_ranging
-# ranging._sigmas: lateral_std_floor_m 0.15 m and where on the near face its centre lies,
-# 0.2 of the class width). The tracker used 0.05 m here, which made it over-confident
-# across the line of sight whenever its bearing put the depth part above the reported
-# lateral sigma: a cyclist crossing 15-30 m ahead at a 27 deg bearing (danger suite,
-# lateral noise drawn apart from range noise) split into 3.4 tracks per run.
-RANGING_LATERAL_FLOOR_M = 0.15
-RANGING_FACE_SHARE = 0.2
-
-
+# The least lateral error ranging reports across the line of sight (its floor and where
+# on the near face the centre lies: safedrive_common.ranging_noise). The tracker used
+# 0.05 m here, which made it over-confident across the line of sight whenever its bearing
+# put the depth part above the reported lateral sigma: a cyclist crossing 15-30 m ahead at
+# a 27 deg bearing (danger suite, lateral noise drawn apart from range noise) split into
+# 3.4 tracks per run.
 def ranging_floor_std_m(class_name):
     """Least lateral sigma ranging gives an object of this class beside its depth part [m]."""
-    return math.hypot(RANGING_LATERAL_FLOOR_M, RANGING_FACE_SHARE * class_size(class_name)[1])
+    return math.hypot(LATERAL_STD_FLOOR_M, FACE_WIDTH_SHARE * class_size(class_name)[1])
 
 
 def measurement_noise(config, measurements, camera_xy_m=(-CAMERA_TO_BUMPER_M, 0.0)):
