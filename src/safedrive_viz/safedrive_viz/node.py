@@ -99,7 +99,6 @@ class VizNode(Node):
             raise NodeConfigurationError(f'max_rate_hz must be >= 0 (0: every frame), not {rate}')
         self.min_period_s = 1.0 / rate if rate > 0 else 0.0
         self.last_drawn = None   # (steady time [s], status) of the last frame drawn
-        self.skipped = 0
         self.frames = OrderedDict()   # stamp ns -> {'detections', 'ranged', 'tracks'}
         self.image_pub = self.create_publisher(ImageMarker, 'viz/image_markers', RESULT_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, 'viz/tracks', RESULT_QOS)
@@ -151,7 +150,6 @@ class VizNode(Node):
         if self.last_drawn is not None:
             last_s, last_status = self.last_drawn
             if now_s - last_s < self.min_period_s and status == last_status:
-                self.skipped += 1
                 return False
         self.last_drawn = (now_s, status)
         return True
