@@ -205,6 +205,8 @@ class RangeFit:
         if inliers is None:
             return None
         _, t, x, sigma = inliers
+        if len(t) < 4:     # every point off the line (two clusters): nothing to fit
+            return None
         # Every candidate onset at once (one 3x3 system per onset; a loop over ~25 onsets
         # cost most of the danger node's CPU).
         onsets = t[(t <= -self.onset_min_after_s + 1e-6) & (t > t.min() + 0.3)]

@@ -388,6 +388,17 @@ def test_vectorised_onset_search_agrees_with_the_loop():
     assert found >= 10
 
 
+def test_an_onset_search_with_every_point_off_the_line_finds_no_onset():
+    # Ranges from two objects in turns (0 and 40 m, sigma 0.1 m): the straight line runs
+    # between them, so no point is within outlier_sigma of it. That is "no onset", not an
+    # exception (which made the danger node call the frame invalid).
+    from safedrive_danger.history import RangeFit
+    fit = RangeFit(1.5, onset_window_s=3.0, onset_sigma=3.5, min_noise_share=0.5)
+    history = [(0.1 * i, 40.0 * (i % 2), 0.1) for i in range(30)]
+    assert fit._line_inliers(history, 3.0)[1].size == 0
+    assert fit._onset(history, 3.0) is None
+
+
 def test_a_heavy_tail_error_at_the_newest_point_enters_no_fit():
     from safedrive_danger.history import RangeFit
     rng = np.random.default_rng(5)
