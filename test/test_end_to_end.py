@@ -89,6 +89,15 @@ def test_every_image_gets_exactly_one_danger_with_its_stamp(run):
     assert all(valid[valid.index(True):]), [frames[s].invalid_reason for s in answered]
 
 
+def test_the_sessions_subscription_table_matches_the_running_nodes(run):
+    # The session waits for NODE_SUBSCRIPTIONS before it plays: a node input missing from
+    # the table would go unwaited-for and lose its first messages under load.
+    session = run[0]
+    assert set(session.seen_subscriptions) == {'detect', 'ranging', 'tracker', 'danger',
+                                               'haptics', 'viz'}
+    assert session.seen_subscriptions == session.table_subscriptions
+
+
 def lead_car(tracks_msg):
     """The nearest Car track ahead in the ego lane, or None."""
     ahead = [t for t in tracks_msg.tracks

@@ -31,6 +31,7 @@ import numpy as np
 from safedrive_bringup.recording import read_recording, source_image_stamps
 from safedrive_bringup.report import summarize
 from safedrive_bringup.session import GraphError, GraphSession
+from safedrive_common.machine import cpu_description
 
 NODES = ('detect', 'ranging', 'tracker', 'danger', 'haptics')
 TOOLS = ('player', 'recorder')   # measuring tools, not part of the graph
@@ -197,10 +198,9 @@ def _median(values):
     return float(np.median(values)) if values else float('nan')
 
 
-def format_tables(results, rates, frames, repeats):
+def format_tables(results, rates, frames, repeats, machine):
     lines = [f'safedrive benchmark: {frames} camera frames per run (drive 0052), nominal 10 Hz '
-             f'at rate 1; {repeats} repetitions per configuration, interleaved; '
-             f'{os.cpu_count()} CPUs', '']
+             f'at rate 1; {repeats} repetitions per configuration, interleaved', machine, '']
     lines.append('detector: bare inference vs Detector.detect() (this process, graph stopped) '
                  'vs the node in the graph (image -> detections p50 at rate 1) [ms]')
     lines.append(f'{"config":<16}{"bare":>8}{"detect()":>10}{"node":>8}'
@@ -307,6 +307,7 @@ def main(argv=None):
     source_stamps = source_image_stamps(bag)
     frames = load_frames(args.kitti) if (Path(args.kitti) / KITTI_FRAMES).is_dir() else []
     results = {n: {'core': [], 'rounds': [], 'memory': {}} for n in names}
+    machine = cpu_description() + ' at start'
     try:
         for repeat in range(args.repeats):
             for name in names:
@@ -325,7 +326,7 @@ def main(argv=None):
     for result in results.values():
         if not result['core']:
             result['core'] = [(float('nan'), float('nan'))]
-    table = format_tables(results, rates, len(source_stamps), args.repeats)
+    table = format_tables(results, rates, len(source_stamps), args.repeats, machine)
     if without:
         table = f'graph without: {", ".join(without)}\n' + table
     print(table)

@@ -45,14 +45,22 @@ NODE_SUBSCRIPTIONS = {
 }
 
 
+# Subscriptions every rclpy node may have besides its own inputs (sim time, parameters).
+INFRASTRUCTURE_TOPICS = frozenset({'/clock', '/parameter_events'})
+
+
+def node_subscriptions(spec):
+    """The topics a graph process subscribes to by NODE_SUBSCRIPTIONS, with the topic
+    remappings of its command line."""
+    remapped = _remappings(spec.argv)
+    return {remapped.get(t, t) for t in NODE_SUBSCRIPTIONS.get(Path(spec.argv[0]).name, ())}
+
+
 def expected_subscriptions(graph):
-    """{topic: subscriber count} of the graph's processes (by executable name, with the
-    topic remappings of their command lines)."""
+    """{topic: subscriber count} of the graph's processes."""
     counts = {}
     for spec in graph:
-        remapped = _remappings(spec.argv)
-        for topic in NODE_SUBSCRIPTIONS.get(Path(spec.argv[0]).name, ()):
-            topic = remapped.get(topic, topic)
+        for topic in node_subscriptions(spec):
             counts[topic] = counts.get(topic, 0) + 1
     return counts
 
@@ -111,6 +119,12 @@ class GraphSession:
                                           '--link', str(self.pty_link)],
                           ready_line='SIM port', required=False)
         self.subscriptions = expected_subscriptions(graph)
+        # {process: topics} as NODE_SUBSCRIPTIONS has them, and as the running nodes told
+        # DDS (filled by wait_until_connected; a test compares the two, so the table cannot
+        # silently fall behind a node that gained an input).
+        self.table_subscriptions = {spec.name: node_subscriptions(spec) for spec in graph
+                                    if Path(spec.argv[0]).name in NODE_SUBSCRIPTIONS}
+        self.seen_subscriptions = {}
         self.node_count = len(graph)       # with sim time each node subscribes to /clock
         self.launcher = Launcher([sim, *graph], log_dir=self.logs)
         self.say = self.launcher.say
@@ -142,6 +156,7 @@ class GraphSession:
             while True:
                 missing = {t: n for t, n in expected.items() if node.count_subscribers(t) < n}
                 if not missing:
+                    self._read_node_subscriptions(node)
                     return
                 if time.monotonic() > deadline:
                     short = ', '.join(f'{t} ({node.count_subscribers(t)}/{n})'
@@ -154,6 +169,26 @@ class GraphSession:
         finally:
             node.destroy_node()
             rclpy.shutdown()
+
+    def _read_node_subscriptions(self, node, wait_s=5.0):
+        """seen_subscriptions from the ROS graph: each node's subscribed topics but
+        INFRASTRUCTURE_TOPICS, polled until each holds its table's (or wait_s passed)."""
+        import rclpy
+
+        deadline = time.monotonic() + wait_s
+        while True:
+            seen = {}
+            for name in self.table_subscriptions:
+                try:
+                    pairs = node.get_subscriber_names_and_types_by_node(name, '/')
+                except Exception:     # not discovered yet (rclpy raises NodeNameNonExistentError)
+                    pairs = []
+                seen[name] = {topic for topic, _ in pairs} - INFRASTRUCTURE_TOPICS
+            self.seen_subscriptions = seen
+            if (all(seen[n] >= t for n, t in self.table_subscriptions.items())
+                    or time.monotonic() > deadline):
+                return
+            rclpy.spin_once(node, timeout_sec=0.1)
 
     def record(self, bag_dir, exclude=(), topics=None):
         """Record every topic but `exclude` (or only `topics`) into `bag_dir`; return once

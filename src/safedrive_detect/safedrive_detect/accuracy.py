@@ -27,6 +27,7 @@ import numpy as np
 
 from safedrive_common.kitti import (read_calib_file, read_object_labels,
                                     read_raw_camera_calibration)
+from safedrive_common.machine import cpu_description
 from safedrive_detect.yolo import iou_matrix
 
 MIN_IOU = 0.5
@@ -348,7 +349,8 @@ def main(argv=None):
         print(format_agreement(args.configs.split(','), base, args.kitti))
         return 0
     detectors = {spec: Detector(parse_config(spec, base)) for spec in args.configs.split(',')}
-    print(f'precision {args.precision} unless named, {args.threads} onnxruntime thread(s)')
+    print(f'precision {args.precision} unless named, {args.threads} onnxruntime thread(s); '
+          f'{cpu_description()} at start')
     reference = Detector(parse_config(REFERENCE, base))
     print(format_tables(*evaluate_configs(detectors, args.kitti, args.lidar_step, reference)))
     return 0

@@ -16,6 +16,7 @@ import sys
 import time
 
 import numpy as np
+from safedrive_common.machine import cpu_description
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
 DRIVE = Path('raw') / '2011_09_26' / '2011_09_26_drive_0052_sync' / 'image_02' / 'data'
@@ -125,11 +126,9 @@ def main(argv=None):
     os.environ.setdefault('ROS_DOMAIN_ID', str(pick_domain_id()))  # no cross-talk
 
     frames = load_frames(args.kitti, 78)
-    load_before = os.getloadavg()[0]
     lines = [f'safedrive_detect benchmark: YOLOv4-tiny, drive 0052 frames (1242x375), '
              f'{args.frames} frames per configuration (interleaved), {args.threads} '
-             f'onnxruntime threads, {os.cpu_count()} CPUs, load average {load_before:.2f} '
-             'at start',
+             f'onnxruntime threads; {cpu_description()} at start',
              f'{"input":<20}' + ''.join(f'{s + " med":>16}{"p95":>8}' for s in STAGES)
              + '   [ms per frame]']
     print(lines[0], '\n' + lines[1], flush=True)
