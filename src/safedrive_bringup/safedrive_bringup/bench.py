@@ -28,6 +28,7 @@ import time
 
 import numpy as np
 
+from safedrive_bringup.background_load import BackgroundLoad
 from safedrive_bringup.recording import read_recording, source_image_stamps
 from safedrive_bringup.report import summarize
 from safedrive_bringup.session import GraphError, GraphSession
@@ -274,6 +275,20 @@ def format_tables(results, rates, frames, repeats, machine):
     return '\n'.join(lines)
 
 
+def _rounds(args, names, frames, results, bag, rates, out_dir, source_stamps, without):
+    """Every repetition, the configurations interleaved within each (A, B, A, B)."""
+    for repeat in range(args.repeats):
+        for name in names:
+            if frames:
+                results[name]['core'].append(time_core(CONFIGS[name], frames))
+            runs, memory = graph_round(name, bag, rates, out_dir, source_stamps, without)
+            results[name]['rounds'].append(runs)
+            results[name]['memory'] = memory
+            print(f'[bench] {name} repetition {repeat + 1}: ' + ', '.join(
+                f"rate {r['rate']:g} {r['steady_drops']}({r['startup_drops']})"
+                for r in runs), flush=True)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--bag', default='bags/kitti_2011_09_26_drive_0052')
@@ -287,6 +302,9 @@ def main(argv=None):
     parser.add_argument('--kitti', default=str(Path(__file__).resolve().parents[4] / 'shared' /
                                                'kitti'),
                         help='KITTI folder for the detector core timing (skipped if absent)')
+    parser.add_argument('--background-load', type=float, default=0.0, metavar='SHARE',
+                        help='keep SHARE (0-0.9) of every CPU busy with other work while the '
+                             'graph runs, as on a slower or busier machine (default 0)')
     parser.add_argument('--without', default='',
                         help='comma-separated optional graph processes to leave out '
                              '(e.g. viz, the display node)')
@@ -296,6 +314,10 @@ def main(argv=None):
     if not (bag / 'metadata.yaml').is_file():
         print(f'safedrive-bench: {bag}: not a rosbag2 folder (no metadata.yaml)',
               file=sys.stderr)
+        return 2
+    if not 0.0 <= args.background_load <= 0.9:
+        print(f'safedrive-bench: --background-load {args.background_load}: expected a share '
+              'of each CPU from 0 to 0.9', file=sys.stderr)
         return 2
     names = args.configs.split(',')
     unknown = [n for n in names if n not in CONFIGS]
@@ -307,19 +329,11 @@ def main(argv=None):
     source_stamps = source_image_stamps(bag)
     frames = load_frames(args.kitti) if (Path(args.kitti) / KITTI_FRAMES).is_dir() else []
     results = {n: {'core': [], 'rounds': [], 'memory': {}} for n in names}
-    machine = cpu_description() + ' at start'
+    load = BackgroundLoad(args.background_load)
+    machine = f'{cpu_description()} at start; {load.describe()}'
     try:
-        for repeat in range(args.repeats):
-            for name in names:
-                if frames:
-                    results[name]['core'].append(time_core(CONFIGS[name], frames))
-                runs, memory = graph_round(name, bag, rates, out_dir, source_stamps,
-                                           without)
-                results[name]['rounds'].append(runs)
-                results[name]['memory'] = memory
-                print(f'[bench] {name} repetition {repeat + 1}: ' + ', '.join(
-                    f"rate {r['rate']:g} {r['steady_drops']}({r['startup_drops']})"
-                    for r in runs), flush=True)
+        with load:
+            _rounds(args, names, frames, results, bag, rates, out_dir, source_stamps, without)
     except GraphError as error:
         print(f'safedrive-bench: {error}', file=sys.stderr)
         return 1

@@ -1,8 +1,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """The benchmark's verdict: start-up drops apart, every lower rate clean in every repetition."""
+import time
 from types import SimpleNamespace
 
-from safedrive_bringup.bench import drop_counts, STARTUP_FRAMES, sustained_rate
+import pytest
+from safedrive_bringup.background_load import BackgroundLoad
+from safedrive_bringup.bench import cpu_seconds, drop_counts, STARTUP_FRAMES, sustained_rate
 
 
 def _run(rate, steady, startup=0):
@@ -68,3 +71,17 @@ def test_a_run_records_only_what_the_tables_need_and_times_the_player_while_it_p
     assert run['cpu_ms_per_frame']['detect'] > 1.0   # a real detector ran on every frame
     assert run['player_shifts'][0] >= 0 and run['player_shifts'][1] >= 0.0
     assert run['summary']['latency']['end to end (image -> danger)'][0] > 0
+
+
+def test_background_load_keeps_its_share_of_a_cpu_busy_and_stops():
+    with BackgroundLoad(0.5, processes=1) as load:
+        (pid,) = load.pids
+        time.sleep(0.5)                      # the spawned interpreter starts
+        before = cpu_seconds(pid)
+        time.sleep(1.0)
+        used_s = cpu_seconds(pid) - before
+    assert 0.3 < used_s < 0.75, used_s       # half a core, give or take the scheduler
+    assert not load.pids
+    with pytest.raises(ValueError, match='expected 0 <= share < 1'):
+        BackgroundLoad(1.0)
+    assert BackgroundLoad(0.0).describe() == 'no background load'
