@@ -16,8 +16,9 @@ the detector itself never answered, per-stage and end-to-end latency (recorder c
 CPU of each node over the replay (the player's own: while it played; it decodes the bag's
 images before the first frame, as a camera driver hands over raw frames). Verdict per
 configuration: the highest rate at which this and every lower rate had no steady drop in
-every repetition. Prints the tables and writes them to
-OUT/bench.txt.
+every repetition. Prints the tables (headed by the CPU they ran on) and writes them to
+OUT/bench.txt. `--background-load SHARE` keeps SHARE of every CPU busy with other work
+throughout (background_load.py), as on a busier or slower machine.
 """
 import argparse
 import os
