@@ -55,3 +55,4 @@ processes:
     params: safedrive_viz/config/params.yaml
     respawn: true              # a display crash must not stop the safety chain
     respawn_delay: 1.0
+    nice: 10                   # nor may a display take CPU from it

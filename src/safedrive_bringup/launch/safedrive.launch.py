@@ -29,7 +29,9 @@ def generate_launch_description():
         # respawn as in config/graph.yaml: the haptic device shows the fault pattern
         # until the graph is whole again. ros2 launch stops nodes with SIGINT on Ctrl-C,
         # which the haptics node takes as the clean stop (device off).
+        # The display runs at a lower CPU priority (graph.yaml's `nice: 10`).
         actions.append(Node(package=package, executable=executable, name=name,
                             parameters=params, output='screen',
-                            respawn=True, respawn_delay=1.0))
+                            respawn=True, respawn_delay=1.0,
+                            prefix='nice -n 10' if name == 'viz' else None))
     return LaunchDescription(actions)

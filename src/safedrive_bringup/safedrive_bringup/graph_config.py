@@ -11,6 +11,7 @@ processes:
     respawn: true                # start it again when it exits (ROS launch's respawn)
     respawn_delay: 1.0           # seconds to wait before that (default 0)
     respawn_max_retries: -1      # how many respawns at most; -1 (default): no limit
+    nice: 10                     # lower its CPU priority by this much (0-19; default 0)
   - name: haptics_sim
     command: [safedrive-haptics-sim, --link, '${OUT}/haptics.pty']  # any other process
     ready_line: 'PTY'            # wait for this output line before starting the next
@@ -46,6 +47,7 @@ class ProcessSpec:
     respawn: bool = False
     respawn_delay_s: float = 0.0
     respawn_max_retries: int = -1
+    nice: int = 0         # os.nice() increment in the child: only ever lower priority
 
 
 def _substitute(text, variables):
@@ -125,9 +127,13 @@ def process_spec(entry, index, variables):
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < -1:
         raise GraphConfigError(f'{where}: respawn_max_retries {retries!r}: expected an '
                                'integer >= 0, or -1 for no limit')
+    nice = entry.get('nice', 0)
+    if isinstance(nice, bool) or not isinstance(nice, int) or not 0 <= nice <= 19:
+        raise GraphConfigError(f'{where}: nice {nice!r}: expected an integer from 0 to 19 '
+                               '(how much lower its CPU priority is)')
     return ProcessSpec(
         name=name, argv=argv, respawn=respawn, respawn_delay_s=float(delay),
-        respawn_max_retries=retries,
+        respawn_max_retries=retries, nice=nice,
         ready_line=_substitute(entry.get('ready_line', ''), variables),
         ready_timeout_s=float(entry.get('ready_timeout_s', 60.0)),
         required=bool(entry.get('required', True)),

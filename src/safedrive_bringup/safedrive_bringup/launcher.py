@@ -42,9 +42,12 @@ except (OSError, AttributeError):        # not Linux: no parent-death signal
     _PRCTL = None
 
 
-def _die_with_parent(parent_pid):
-    """preexec_fn: the child gets SIGTERM when the launcher dies (even by SIGKILL)."""
+def _child_setup(parent_pid, nice=0):
+    """preexec_fn: the child gets SIGTERM when the launcher dies (even by SIGKILL), and
+    its CPU priority lowered by `nice`."""
     def setup():
+        if nice:
+            os.nice(nice)
         if _PRCTL is not None:
             _PRCTL(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
         if os.getppid() != parent_pid:       # the launcher died before prctl took effect
@@ -114,7 +117,7 @@ class Launcher:
         process = subprocess.Popen(
             spec.argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL, text=True, bufsize=1, start_new_session=True,
-            preexec_fn=_die_with_parent(os.getpid()))
+            preexec_fn=_child_setup(os.getpid(), spec.nice))
         ready = threading.Event()
         self.children[spec.name] = process
         self._ready[spec.name] = ready

@@ -140,3 +140,24 @@ def test_a_measuring_launcher_reports_a_crash_instead_of_respawning():
     assert launcher.first_exit(timeout_s=1.0) == ('quick', 6)
     assert launcher.respawns == {}
     launcher.stop()
+
+
+def test_nice_lowers_a_process_priority_and_is_checked(tmp_path):
+    # The display node runs at a lower CPU priority than the safety chain (graph.yaml).
+    shipped = {s.name: s.nice for s in load_graph(PACKAGE / 'config' / 'graph.yaml',
+                                                  {'HAPTICS_PORT': '/tmp/x'})}
+    assert shipped['viz'] > 0
+    assert all(shipped[n] == 0 for n in ('detect', 'ranging', 'tracker', 'danger', 'haptics'))
+    graph = write_graph(tmp_path, f"""
+        processes:
+          - name: low
+            command: {py('import os; print("nice", os.nice(0), flush=True)')}
+            nice: 7
+        """)
+    result = subprocess.run([venv_script('safedrive-launch'), str(graph)],
+                            capture_output=True, text=True, timeout=60)
+    assert f'nice {os.nice(0) + 7}' in result.stdout, result.stdout + result.stderr
+    for bad in ('-1', '20', '2.5', 'true'):
+        with pytest.raises(GraphConfigError, match=r'nice .*expected an integer from 0 to 19'):
+            load_graph(write_graph(tmp_path, f'processes:\n  - {{name: a, command: [sleep], '
+                                             f'nice: {bad}}}\n'))
