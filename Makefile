@@ -36,7 +36,7 @@ bench: env
 	$(VENV)/bin/safedrive-bench --bag $(BAG) --out $(OUT)
 
 # Long evaluations on real KITTI data in ../shared (and the synthetic danger suite); each
-# package README quotes what these print. `make eval` runs them all (about 10 minutes).
+# package README quotes what these print. `make eval` runs them all (1-3 minutes).
 KITTI ?= ../shared/kitti
 TRACKING ?= $(KITTI)/tracking/training
 
