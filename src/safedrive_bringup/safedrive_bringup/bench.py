@@ -195,6 +195,16 @@ def sustained_rate(rounds, rates):
     return best
 
 
+def verdict(best, rates, repeats):
+    """The verdict line of a configuration whose sustained_rate is `best`."""
+    rate = f'rate {best:g} ({10 * best:.0f} fps)' if best else 'none'
+    text = (f'sustained without a steady-state drop in all {repeats} repetitions (this rate '
+            f'and every lower one): {rate}')
+    if best is not None and best == max(rates):   # the limit was not reached
+        text += ', the highest rate tried: its limit lies higher (--rates)'
+    return text
+
+
 def _median(values):
     values = [v for v in values if np.isfinite(v)]
     return float(np.median(values)) if values else float('nan')
@@ -270,9 +280,7 @@ def format_tables(results, rates, frames, repeats, machine):
     lines.append('')
     for name, result in results.items():
         best = sustained_rate(result['rounds'], rates)
-        lines.append(f'{name}: sustained without a steady-state drop in all {repeats} '
-                     'repetitions (this rate and every lower one): '
-                     + (f'rate {best:g} ({10 * best:.0f} fps)' if best else 'none'))
+        lines.append(f'{name}: {verdict(best, rates, repeats)}')
     return '\n'.join(lines)
 
 

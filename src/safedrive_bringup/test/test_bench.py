@@ -5,7 +5,8 @@ from types import SimpleNamespace
 
 import pytest
 from safedrive_bringup.background_load import BackgroundLoad
-from safedrive_bringup.bench import cpu_seconds, drop_counts, STARTUP_FRAMES, sustained_rate
+from safedrive_bringup.bench import (cpu_seconds, drop_counts, STARTUP_FRAMES, sustained_rate,
+                                     verdict)
 
 
 def _run(rate, steady, startup=0):
@@ -25,6 +26,13 @@ def test_verdict_needs_this_and_every_lower_rate_clean_in_every_repetition():
     assert sustained_rate([[_run(1, 0, startup=3)]], [1]) == 1
     # A rate one repetition never reached is not clean.
     assert sustained_rate([clean, [_run(1, 0)]], rates) == 1
+
+
+def test_a_verdict_at_the_highest_rate_tried_says_the_limit_was_not_reached():
+    assert verdict(4, [1, 2, 3, 4], 3).endswith('rate 4 (40 fps), the highest rate tried: its '
+                                                'limit lies higher (--rates)')
+    assert verdict(3, [1, 2, 3, 4], 3).endswith('rate 3 (30 fps)')
+    assert verdict(None, [1, 2], 3).endswith(': none')
 
 
 def test_drops_before_the_first_answer_are_start_up_within_a_second_only():
