@@ -284,9 +284,9 @@ def format_tables(results, rates, frames, repeats, machine):
     return '\n'.join(lines)
 
 
-def _rounds(args, names, frames, results, bag, rates, out_dir, source_stamps, without):
+def _rounds(repeats, names, frames, results, bag, rates, out_dir, source_stamps, without):
     """Every repetition, the configurations interleaved within each (A, B, A, B)."""
-    for repeat in range(args.repeats):
+    for repeat in range(repeats):
         for name in names:
             if frames:
                 results[name]['core'].append(time_core(CONFIGS[name], frames))
@@ -342,7 +342,8 @@ def main(argv=None):
     machine = f'{cpu_description()} at start; {load.describe()}'
     try:
         with load:
-            _rounds(args, names, frames, results, bag, rates, out_dir, source_stamps, without)
+            _rounds(args.repeats, names, frames, results, bag, rates, out_dir, source_stamps,
+                    without)
     except GraphError as error:
         print(f'safedrive-bench: {error}', file=sys.stderr)
         return 1
